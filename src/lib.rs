@@ -6,6 +6,7 @@
 pub mod analysis;
 pub mod bench;
 pub mod case;
+pub mod cfd;
 pub mod cli;
 pub mod dem;
 pub mod geometry;

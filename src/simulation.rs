@@ -181,17 +181,6 @@ fn frozen<V: Vector>(walls: &[Wall<V>]) -> Vec<Wall<V>> {
 
 /// Run `case` (whose source file is `file`) into `opts.out`.
 pub fn run(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunOutcome, RunError> {
-    if case.gas.as_ref().is_some_and(|g| g.enabled) {
-        return Err(RunError::Setup(
-            SetupError::Invalid {
-                field: "gas.enabled".into(),
-                message: "the gas phase (physics.md §2) is not available in this version; \
-                          run in vacuum with gas.enabled = false (scenario level: air.enabled = false)"
-                    .into(),
-            },
-            file.into(),
-        ));
-    }
     // Build the world first: set-up errors must leave nothing written.
     match case.dimension {
         Dimension::Two => {
@@ -605,6 +594,14 @@ impl<D: Dim + AnyDim> Driver<D> {
                 .and_then(|d| ConcentrationSampler::new(d, &ib, &cfg));
             self.obs.initial = Some(ib);
         }
+        if self.world.gas.is_none()
+            && let Some(spec) = self.case.gas.as_ref().filter(|g| g.enabled)
+        {
+            let gas = new_gas(&self.case, spec, &self.world);
+            self.log.line(&describe_gas(&gas, self.world.dt))?;
+            self.world.gas = Some(gas);
+        }
+        let gas_log_steps = self.steps_for(self.case.end_time / 50.0);
         let total_steps = (self.case.end_time / self.world.dt - 1e-9).ceil().max(1.0) as u64;
         let sample_steps = self.steps_for(self.case.output.sample_interval);
         let trace_steps = self.case.output.trace_interval.max(1);
@@ -624,7 +621,11 @@ impl<D: Dim + AnyDim> Driver<D> {
             .iter()
             .cloned()
             .fold(f64::INFINITY, f64::min);
-        let frame_opts = crate::output::frames::FrameOptions::from_output(&self.case.output);
+        let mut frame_opts = crate::output::frames::FrameOptions::from_output(&self.case.output);
+        if self.world.gas.is_some() {
+            frame_opts.snapshot.gas_map = Some(GAS_MAP.into());
+            frame_opts.snapshot.gas_vectors = Some(GAS_VECTORS.into());
+        }
         let frame_steps =
             crate::output::frames::frame_interval(&self.case.output, self.case.end_time)
                 .map(|iv| self.steps_for(iv));
@@ -655,7 +656,23 @@ impl<D: Dim + AnyDim> Driver<D> {
             }
             first = false;
             self.stepper.compute_forces(&mut self.world);
+            if let Some(rep) = self.stepper.couple_gas(&mut self.world) {
+                let gw = &mut self.obs.gas_window;
+                gw.0 += 1;
+                gw.1 += u64::from(rep.solve.iterations);
+                gw.2 = gw.2.max(rep.solve.iterations);
+                gw.3 = gw.3.max(rep.solve.residual);
+                if !rep.solve.converged {
+                    self.log.line(&format!(
+                        "warning: gas pressure solve not converged at t = {:.6e} s: residual {:.3e} after {} iterations",
+                        self.world.time, rep.solve.residual, rep.solve.iterations
+                    ))?;
+                }
+            }
             let mut last = step >= total_steps;
+            if self.world.gas.is_some() && (step.is_multiple_of(gas_log_steps) || last) {
+                self.gas_observe()?;
+            }
             let w = &self.world;
             if step.is_multiple_of(trace_steps) || last {
                 for &i in &trace_idx {
@@ -707,7 +724,40 @@ impl<D: Dim + AnyDim> Driver<D> {
             if let (Some(fw), Some(k)) = (&mut frames, frame_steps)
                 && (step.is_multiple_of(k) || last)
             {
-                fw.frame(&self.world, &self.case.species)?;
+                match &self.world.gas {
+                    Some(gas) => {
+                        let (dp, vel, eps) = gas.output_fields();
+                        let fields = [
+                            crate::output::field::CellField {
+                                name: GAS_MAP,
+                                unit: "Pa",
+                                components: 1,
+                                values: &dp,
+                            },
+                            crate::output::field::CellField {
+                                name: GAS_VECTORS,
+                                unit: "m/s",
+                                components: 3,
+                                values: &vel,
+                            },
+                            crate::output::field::CellField {
+                                name: "void fraction",
+                                unit: "",
+                                components: 1,
+                                values: &eps,
+                            },
+                        ];
+                        let extras = crate::output::frames::FrameExtras {
+                            scalar: None,
+                            gas: Some(crate::output::field::GasFrame {
+                                grid: gas_cell_grid(gas),
+                                fields: &fields,
+                            }),
+                        };
+                        fw.frame_with(&self.world, &self.case.species, &extras)?;
+                    }
+                    None => fw.frame(&self.world, &self.case.species)?,
+                }
             }
             if step.is_multiple_of(256) {
                 bar.set_position(step);
@@ -727,6 +777,62 @@ impl<D: Dim + AnyDim> Driver<D> {
         }
         let session_wall = clock.elapsed().as_secs_f64();
         self.finish(session_wall, start_step, reason)
+    }
+
+    /// Gas log line (solver iterations and residuals since the last one,
+    /// gas mass, pressure range) and a die centre-line profile.
+    fn gas_observe(&mut self) -> Result<(), RunError> {
+        let Some(gas) = &self.world.gas else {
+            return Ok(());
+        };
+        if !gas.started {
+            return Ok(());
+        }
+        let (n, its, max_its, res) = std::mem::take(&mut self.obs.gas_window);
+        let g = &gas.grid;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for c in g.interior_cells() {
+            if g.kind[c] == crate::cfd::grid::CellKind::Fluid {
+                lo = lo.min(gas.p[c]);
+                hi = hi.max(gas.p[c]);
+            }
+        }
+        let p0 = gas.props.p0;
+        self.log.line(&format!(
+            "gas t = {:.6e} s: {n} gas steps, CG iterations mean {:.1} max {max_its}, max residual {res:.3e}; \
+             p - p0 in [{:.3}, {:.3}] Pa; gas mass {:.9e} kg, outflow so far {:.3e} kg",
+            self.world.time,
+            if n > 0 { its as f64 / n as f64 } else { 0.0 },
+            lo - p0,
+            hi - p0,
+            gas.mass(),
+            gas.stats.outflow_mass,
+        ))?;
+        if let Some(die) = &self.case.die {
+            let t = self.world.time;
+            let x = [
+                0.5 * (die.min.x + die.max.x),
+                0.0,
+                if g.ndim == 3 {
+                    0.5 * (die.min.z.max(g.origin[2])
+                        + die.max.z.min(g.origin[2] + g.n[2] as f64 * g.h))
+                } else {
+                    g.origin[2]
+                },
+            ];
+            for j in 0..g.n[1] {
+                let y = g.origin[1] + (j as f64 + 0.5) * g.h;
+                if let Some(c) = g.locate([x[0], y, x[2]])
+                    && g.kind[c] == crate::cfd::grid::CellKind::Fluid
+                {
+                    let u = gas.cell_velocity(c);
+                    self.obs
+                        .gas_profiles
+                        .push([t, y, gas.p[c] - p0, u[1], gas.eps[c]]);
+                }
+            }
+        }
+        Ok(())
     }
 
     fn integrate(&mut self, bar: &indicatif::ProgressBar) -> Result<(), RunError> {
@@ -914,6 +1020,47 @@ impl<D: Dim + AnyDim> Driver<D> {
             s.insert("settle_reused".into(), json!(st.reused));
         }
         let mut files: Vec<(String, String)> = vec![];
+        if let Some(gas) = &w.gas {
+            let g = &gas.grid;
+            s.insert("gas_cells".into(), json!(g.n[0] * g.n[1] * g.n[2]));
+            s.insert("gas_cell_size_m".into(), json!(g.h));
+            s.insert("gas_coupling_interval".into(), json!(gas.interval));
+            s.insert("gas_dt_s".into(), json!(gas.interval as f64 * w.dt));
+            s.insert("gas_steps".into(), json!(gas.stats.steps));
+            s.insert(
+                "gas_solver_iterations_mean".into(),
+                json!(gas.stats.iterations as f64 / gas.stats.steps.max(1) as f64),
+            );
+            s.insert(
+                "gas_solver_iterations_max".into(),
+                json!(gas.stats.max_iterations),
+            );
+            s.insert(
+                "gas_solver_max_residual".into(),
+                json!(gas.stats.max_residual),
+            );
+            s.insert(
+                "gas_solver_unconverged".into(),
+                json!(gas.stats.unconverged),
+            );
+            if !self.obs.gas_profiles.is_empty() {
+                let mut t = String::from("time_s,y_m,p_minus_p0_pa,uy_m_s,void_fraction\n");
+                for r in &self.obs.gas_profiles {
+                    let _ = writeln!(
+                        t,
+                        "{},{},{},{},{}",
+                        num(r[0]),
+                        num(r[1]),
+                        num(r[2]),
+                        num(r[3]),
+                        num(r[4])
+                    );
+                }
+                files.push(("gas_profiles.csv".into(), t));
+            }
+        } else {
+            s.insert("gas_cells".into(), json!(0));
+        }
         if let (Some(die_box), Some(initial)) = (&self.case.die, &self.obs.initial) {
             let mut views = vec![];
             views_from(&w.particles, &mut views);
@@ -944,7 +1091,7 @@ impl<D: Dim + AnyDim> Driver<D> {
             };
             let (m, f) = summarise(&rec);
             s.extend(m);
-            files = f;
+            files.extend(f);
         }
         let summary = Value::Object(s);
 
@@ -1045,5 +1192,59 @@ fn trace_row<D: Dim>(w: &World<D>, i: usize, row: &mut String) {
     let _ = write!(row, "{:e},{}", w.time, p.id[i]);
     for a in [x, v, om, f, g] {
         let _ = write!(row, ",{:e},{:e},{:e}", a.x, a.y, a.z);
+    }
+}
+
+/// Name of the gas pressure field in pictures and ParaView files.
+const GAS_MAP: &str = "p - p0";
+/// Name of the gas velocity field.
+const GAS_VECTORS: &str = "gas velocity";
+
+/// The gas phase of the filling stage: monolayer depth = mean diameter,
+/// coupling interval from the DEM step and the fastest particle response.
+fn new_gas<D: Dim>(case: &Case, spec: &crate::case::GasSpec, w: &World<D>) -> crate::cfd::GasPhase {
+    let r = &w.particles.radius;
+    let mean_d = if r.is_empty() {
+        spec.cell_size
+    } else {
+        2.0 * r.iter().sum::<f64>() / r.len() as f64
+    };
+    let tau = crate::cfd::min_relaxation_time(case, spec);
+    crate::cfd::GasPhase::new(case, spec, mean_d, w.dt, tau)
+}
+
+/// log.txt line describing the gas grid and step.
+fn describe_gas(gas: &crate::cfd::GasPhase, dt: f64) -> String {
+    let g = &gas.grid;
+    let mut counts = std::collections::BTreeMap::new();
+    for c in g.interior_cells() {
+        *counts.entry(format!("{:?}", g.kind[c])).or_insert(0usize) += 1;
+    }
+    let kinds: Vec<String> = counts.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    format!(
+        "gas: {}×{}×{} cells of {:.4e} m ({}), gas step {:.4e} s = {} DEM steps{}, start at t = {:.4e} s",
+        g.n[0],
+        g.n[1],
+        g.n[2],
+        g.h,
+        kinds.join(", "),
+        gas.interval as f64 * dt,
+        gas.interval,
+        if gas.punch.is_some() {
+            ", suction punch layers"
+        } else {
+            ""
+        },
+        gas.start_time
+    )
+}
+
+/// The output grid of the gas's interior cells.
+fn gas_cell_grid(gas: &crate::cfd::GasPhase) -> crate::output::field::CellGrid {
+    let g = &gas.grid;
+    crate::output::field::CellGrid {
+        origin: g.origin,
+        cell_size: g.h,
+        cells: g.n,
     }
 }

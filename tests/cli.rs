@@ -156,25 +156,39 @@ fn presets_list_and_print() {
     assert_eq!(o.status.code(), Some(2));
 }
 
+/// A run with the gas phase on: the gas steps are logged with their
+/// solver iterations and residuals, summary.json reports the grid and the
+/// step, the gas fields go to ParaView files and the die centre-line
+/// profiles to gas_profiles.csv, and the particles feel the gas (trace gf).
 #[test]
-fn air_presets_check_but_do_not_run_until_the_gas_phase_exists() {
-    let o = diefill()
-        .args(["check", "stationary-2d-50um-air"])
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+fn a_case_in_air_runs_and_reports_its_gas() {
+    let mut text = common::falling_box_case(3, 2e-3);
+    text = text.replace(
+        "\n[output]\n",
+        "\n[gas]\norigin = [0.0, 0.0, 0.0]\ncells = [4, 6, 4]\ncell_size = 1.0e-3\ny_max = \"outflow\"\n\n[output]\nvtk = true\nsnapshot_interval = 1.0e-3\n",
+    );
     let tmp = tempfile::tempdir().unwrap();
-    let d = tmp.path().join("air");
+    let case = tmp.path().join("air.toml");
+    std::fs::write(&case, &text).unwrap();
+    let d = tmp.path().join("run");
     let o = diefill()
-        .args([
-            "run",
-            "stationary-2d-50um-air",
-            "--out",
-            d.to_str().unwrap(),
-        ])
+        .args(["run", case.to_str().unwrap(), "--out", d.to_str().unwrap()])
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("gas.enabled"));
-    assert!(!d.exists());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = std::fs::read_to_string(d.join("log.txt")).unwrap();
+    assert!(log.contains("gas: 4×6×4 cells"), "{log}");
+    assert!(log.contains("CG iterations mean"), "{log}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["gas_cells"], 96);
+    assert!(s["gas_steps"].as_u64().unwrap() > 0);
+    assert_eq!(s["gas_solver_unconverged"], 0);
+    assert!(d.join("vtk/gas.pvd").is_file());
+    let prof = std::fs::read_to_string(d.join("gas_profiles.csv")).unwrap();
+    assert!(prof.starts_with("time_s,y_m,p_minus_p0_pa,uy_m_s,void_fraction"));
+    let trace = std::fs::read_to_string(d.join("trace.csv")).unwrap();
+    let last = trace.lines().last().unwrap();
+    let gfy: f64 = last.split(',').nth(15).unwrap().parse().unwrap();
+    assert!(gfy != 0.0, "{last}");
 }

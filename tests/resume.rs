@@ -102,3 +102,40 @@ fn changed_case_is_not_resumed() {
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("changed"), "{e}");
 }
+
+/// In air the gas state is part of the checkpoint: a run interrupted
+/// between two gas steps and resumed on another thread count ends in the
+/// same state (particles, gas forces in trace.csv, gas profiles) as an
+/// uninterrupted one.
+#[test]
+fn resume_in_air_is_bitwise_identical() {
+    let text = common::falling_box_case(3, 1.5e-3).replace(
+        "\n[output]\n",
+        "\n[gas]\norigin = [0.0, 0.0, 0.0]\ncells = [4, 6, 4]\ncell_size = 1.0e-3\ny_max = \"outflow\"\ncoupling_interval = 7\n\n[output]\n",
+    );
+    let case = parse_case(&text, Path::new("air.toml")).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    let b = tmp.path().join("b");
+    in_pool(2, || {
+        run(&case, Path::new("air.toml"), &opts(&a, None)).unwrap()
+    });
+    let sa = summary(&a);
+    let stop = sa["steps"].as_u64().unwrap() / 2 + 3;
+    let out = in_pool(2, || {
+        run(&case, Path::new("air.toml"), &opts(&b, Some(stop))).unwrap()
+    });
+    assert!(matches!(out, RunOutcome::Interrupted { .. }));
+    let out = in_pool(1, || resume(&b, &opts(&b, None)).unwrap());
+    assert!(matches!(out, RunOutcome::Finished(_)));
+    let sb = summary(&b);
+    assert_eq!(sa["state_digest"], sb["state_digest"]);
+    assert_eq!(sa["gas_steps"], sb["gas_steps"]);
+    for f in ["trace.csv", "die_mass.csv", "gas_profiles.csv"] {
+        assert_eq!(
+            fs::read(a.join(f)).unwrap(),
+            fs::read(b.join(f)).unwrap(),
+            "{f} differs after resume"
+        );
+    }
+}

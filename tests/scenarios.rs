@@ -407,3 +407,71 @@ fn every_preset_builds_and_validates() {
         }
     }
 }
+
+/// physics.md §1.5: results must not depend on the gas step within a
+/// stated tolerance. A short die fill in air (2-D, 100 µm, die 2 × 1.5 mm,
+/// about 1000 particles) run with the automatic coupling interval n and
+/// with n/2 (one settled bed): the die mass at the end time (about 110
+/// particles in the die, so one particle is 0.9 %) differs by less than
+/// 2 % (measured: 0.9 %, one particle).
+#[test]
+fn die_mass_in_air_does_not_depend_on_the_coupling_interval() {
+    let text = |interval: Option<u64>| {
+        format!(
+            r#"
+scenario = "coupling interval"
+dimension = "2d"
+end_time = 0.025
+[die]
+width = 2.0e-3
+depth = 1.5e-3
+[shoe]
+width = 4.0e-3
+bed_height = 2.5e-3
+[[powder]]
+name = "mcc"
+diameter = 1.0e-4
+density = 1500.0
+[air]
+enabled = true
+{}
+[settle]
+max_time = 0.2
+[output]
+sample_interval = 1.0e-3
+"#,
+            interval
+                .map(|n| format!("coupling_interval = {n}"))
+                .unwrap_or_default()
+        )
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let beds = tmp.path().join("beds");
+    let go = |t: &str, d: &str| {
+        let loaded = parse_any(t, Path::new("interval.toml")).unwrap();
+        let opts = RunOptions {
+            out: tmp.path().join(d),
+            bed_cache: Some(beds.clone()),
+            ..Default::default()
+        };
+        match run(&loaded.case, Path::new("interval.toml"), &opts).unwrap() {
+            RunOutcome::Finished(s) => s,
+            RunOutcome::Interrupted { .. } => panic!("interrupted"),
+        }
+    };
+    let a = go(&text(None), "auto");
+    let n = a["gas_coupling_interval"].as_u64().unwrap();
+    assert!(n >= 2, "automatic interval {n}");
+    let b = go(&text(Some(n / 2)), "half");
+    let ma = die_rows(&tmp.path().join("auto")).last().unwrap()[1];
+    let mb = die_rows(&tmp.path().join("half")).last().unwrap()[1];
+    let full = a["die_particles"].as_f64().unwrap();
+    println!(
+        "coupling interval {n}: die mass {ma:.4e} kg ({full} particles); {}: {mb:.4e} kg; difference {:.2} %",
+        n / 2,
+        (mb / ma - 1.0) * 100.0
+    );
+    assert!(full >= 100.0, "too little in the die to compare: {full}");
+    assert!((mb / ma - 1.0).abs() < 0.02, "{ma} vs {mb}");
+    assert_eq!(b["gas_coupling_interval"].as_u64().unwrap(), n / 2);
+}

@@ -141,8 +141,7 @@ impl Aabb {
     }
 }
 
-/// Gas grid and gas properties (physics.md §2). Parsed and validated now;
-/// used by the gas phase.
+/// Gas grid and gas properties (physics.md §2), used by `cfd::GasPhase`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GasSpec {
     pub enabled: bool,
@@ -157,6 +156,11 @@ pub struct GasSpec {
     pub pressure: f64,
     pub molar_mass: f64,
     pub blocked: Vec<Aabb>,
+    /// DEM steps per gas step; None = chosen from stability limits.
+    pub coupling_interval: Option<u64>,
+    /// Index into [`Case::walls`] of a suction punch (a horizontal wall
+    /// moving down): its columns get the moving-wall layer logic.
+    pub punch_wall: Option<usize>,
 }
 
 /// Output settings.

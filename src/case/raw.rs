@@ -306,6 +306,12 @@ pub struct RawGas {
     /// `[[gas.blocked]]`: boxes whose cells are static no-slip solid.
     #[serde(default)]
     pub blocked: Vec<RawBox>,
+    /// DEM steps per gas step; absent = automatic.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_interval: Option<u64>,
+    /// 0-based index into `[[walls]]` of a suction punch.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub punch_wall: Option<u64>,
 }
 
 /// An axis-aligned box (`[die]`, `[[gas.blocked]]`).

@@ -407,6 +407,9 @@ impl Checker<'_> {
             None => None,
         };
         let gas = raw.gas.as_ref().map(|g| self.gas(g)).transpose()?;
+        if let Some(k) = gas.as_ref().and_then(|g| g.punch_wall) {
+            self.punch_wall(k, &walls)?;
+        }
         let die = raw.die.as_ref().map(|b| self.aabb("die", b)).transpose()?;
         let output = self.output(&raw.output, end_time, &particles)?;
         let species = species_names(raw);
@@ -852,6 +855,17 @@ impl Checker<'_> {
             .enumerate()
             .map(|(k, b)| self.aabb(&format!("gas.blocked[{k}]"), b))
             .collect::<Checked<Vec<_>>>()?;
+        let coupling_interval = match raw.coupling_interval {
+            Some(0) => {
+                return Err(self.error(
+                    "gas.coupling_interval",
+                    Some("0".into()),
+                    "must be a whole number of DEM steps >= 1 (leave it out for the automatic choice)",
+                ));
+            }
+            other => other,
+        };
+        let punch_wall = raw.punch_wall.map(|k| k as usize);
         Ok(GasSpec {
             enabled: raw.enabled,
             start_time,
@@ -868,7 +882,43 @@ impl Checker<'_> {
             pressure: self.positive("gas.pressure", raw.pressure, "Pa")?,
             molar_mass: self.positive("gas.molar_mass", raw.molar_mass, "kg/mol")?,
             blocked,
+            coupling_interval,
+            punch_wall,
         })
+    }
+
+    /// `gas.punch_wall` names a horizontal wall that moves only down.
+    fn punch_wall(&self, k: usize, walls: &[WallSpec]) -> Checked<()> {
+        let value = Some(k.to_string());
+        let Some(w) = walls.get(k) else {
+            return Err(self.error(
+                "gas.punch_wall",
+                value,
+                format!(
+                    "must be the 0-based index of one of the {} [[walls]]",
+                    walls.len()
+                ),
+            ));
+        };
+        if crate::cfd::horizontal_extent(&w.shape).is_none() {
+            return Err(self.error(
+                "gas.punch_wall",
+                value,
+                "the punch must be horizontal: a segment with equal end heights, a rectangle \
+                 with horizontal edges, or a plane with a vertical normal",
+            ));
+        }
+        if w.velocity.x != 0.0 || w.velocity.z != 0.0 || w.velocity.y >= 0.0 {
+            return Err(self.error(
+                "gas.punch_wall",
+                value,
+                format!(
+                    "the punch wall must move straight down (velocity [0, -v, 0]); walls[{k}] moves with {:?}",
+                    w.velocity.to_array()
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn aabb(&self, field: &str, raw: &RawBox) -> Checked<Aabb> {
@@ -1454,6 +1504,8 @@ impl Case {
                     pressure: g.pressure,
                     molar_mass: g.molar_mass,
                     blocked: g.blocked.iter().map(raw_box).collect(),
+                    coupling_interval: g.coupling_interval,
+                    punch_wall: g.punch_wall.map(|k| k as u64),
                 }
             }),
             die: self.die.as_ref().map(raw_box),
@@ -1600,6 +1652,12 @@ fn write_toml(raw: &RawCase) -> String {
         w.f64("temperature", g.temperature);
         w.f64("pressure", g.pressure);
         w.f64("molar_mass", g.molar_mass);
+        if let Some(n) = g.coupling_interval {
+            w.line(&format!("coupling_interval = {n}"));
+        }
+        if let Some(k) = g.punch_wall {
+            w.line(&format!("punch_wall = {k}"));
+        }
         for b in &g.blocked {
             w.table("[[gas.blocked]]");
             w.vec("min", b.min);

@@ -10,14 +10,18 @@
 //! 2. particle–particle contact forces, one slot per candidate pair, in parallel,
 //! 3. particle–wall contact forces, one slot per candidate, in parallel,
 //! 4. gather: each particle sums its slots in a fixed (key) order,
-//! 5. (observers look at the world here: positions and forces at time t)
-//! 6. leapfrog integration (physics.md §1, Eq. 2.3–2.4).
+//! 5. gas coupling every n steps ([`crate::cfd`]): void fraction, gas
+//!    step, fluid–particle forces,
+//! 6. (observers look at the world here: positions and forces at time t)
+//! 7. leapfrog integration (physics.md §1, Eq. 2.3–2.4).
 //!
 //! Because every contact is computed once into its own slot and each
 //! particle sums its slots in an order that depends only on the global ids,
 //! the result is bitwise identical for any number of threads.
 
 use crate::case::{Case, Dimension, WallShape};
+use crate::cfd::GasPhase;
+use crate::cfd::solver::StepReport;
 use crate::dem::contact::{ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::PairTable;
@@ -62,6 +66,9 @@ pub struct World<D: Dim> {
     pub table: PairTable,
     pub periodic: Option<PeriodicAxis>,
     pub neighbours: NeighbourList<D>,
+    /// The gas phase (physics.md §2); None in vacuum. Created when the
+    /// filling stage starts (settling runs without gas).
+    pub gas: Option<GasPhase>,
 }
 
 /// Loops shorter than this run on the calling thread: handing a few hundred
@@ -142,6 +149,7 @@ impl<D: Dim> World<D> {
             table: PairTable::new(&case.materials, case.damping),
             periodic,
             neighbours: NeighbourList::new(skin),
+            gas: None,
         };
         if let Some(p) = &world.periodic {
             for x in &mut world.particles.pos {
@@ -216,16 +224,18 @@ pub struct StageTimings {
     pub pair_forces: Duration,
     pub wall_forces: Duration,
     pub gather: Duration,
+    pub gas: Duration,
     pub integrate: Duration,
 }
 
 impl StageTimings {
-    pub fn rows(&self) -> [(&'static str, Duration); 5] {
+    pub fn rows(&self) -> [(&'static str, Duration); 6] {
         [
             ("neighbour search", self.neighbour),
             ("pair contact forces", self.pair_forces),
             ("wall contact forces", self.wall_forces),
             ("force gather", self.gather),
+            ("gas coupling", self.gas),
             ("integration", self.integrate),
         ]
     }
@@ -467,9 +477,21 @@ impl<D: Dim> Stepper<D> {
         Ok(())
     }
 
+    /// Stage 5: gas coupling (physics.md §2) every `interval` steps —
+    /// deposit the particles, advance the gas, renew `fluid_force`.
+    /// Returns the gas step's report when one was taken.
+    pub fn couple_gas(&mut self, w: &mut World<D>) -> Option<StepReport> {
+        let gas = w.gas.as_mut()?;
+        let clock = Instant::now();
+        let rep = gas.couple(&mut w.particles, w.step, w.time, w.dt);
+        self.timings.gas += clock.elapsed();
+        rep
+    }
+
     /// One full step.
     pub fn step(&mut self, w: &mut World<D>) -> Result<(), StepError> {
         self.compute_forces(w);
+        self.couple_gas(w);
         self.integrate(w)
     }
 }

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Bumped whenever the layout of a checkpoint changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum AnyWorld {
@@ -77,6 +77,11 @@ pub struct ObserverState {
     pub initial: Option<crate::analysis::report::InitialBed>,
     /// Die-cell concentrations during filling (mixtures).
     pub concentration: Option<crate::analysis::report::ConcentrationSampler>,
+    /// Die centre-line gas profiles: (time, y, p − p0, u_y, ε) rows.
+    pub gas_profiles: Vec<[f64; 5]>,
+    /// Gas solver counters since the last log line: (gas steps, CG
+    /// iterations, max iterations, max residual).
+    pub gas_window: (u64, u64, u32, f64),
 }
 
 #[derive(Debug, thiserror::Error)]

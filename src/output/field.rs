@@ -164,7 +164,6 @@ pub fn draw_scalar_field(
 ) -> Result<(), RenderError> {
     field.check(grid)?;
     let h = grid.cell_size;
-    let side = cam.len(h);
     for j in 0..grid.cells[1] {
         for i in 0..grid.cells[0] {
             let v = field.scalar(grid.index(i, j, k.min(grid.cells[2] - 1)));
@@ -174,9 +173,12 @@ pub fn draw_scalar_field(
             let x = grid.origin[0] + i as f64 * h;
             let y = grid.origin[1] + (j + 1) as f64 * h;
             let (px, py) = cam.px(x, y);
-            // Snap to whole pixels so neighbouring cells leave no seams.
+            // Snap both edges to whole pixels, the far edge from the next
+            // cell's near edge, so neighbouring cells share their pixel
+            // boundary and leave no seams.
+            let (qx, qy) = cam.px(x + h, y - h);
             let (x0, y0) = (px.floor(), py.floor());
-            let (x1, y1) = ((px + side).floor(), (py + side).floor());
+            let (x1, y1) = (qx.floor(), qy.floor());
             cv.fill_rect(
                 x0,
                 y0,

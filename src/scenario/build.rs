@@ -561,13 +561,47 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
         let all: Vec<f64> = diameters.iter().flatten().cloned().collect();
         all.iter().sum::<f64>() / all.len() as f64
     };
+    // The punch wall (moving down) for the gas's suction layer logic.
+    let punch_wall = frame
+        .iter()
+        .position(|w| w.name == "punch" && w.velocity[1] < 0.0);
     let gas = s.air.enabled.then(|| {
-        let cell = s.air.cell_size.unwrap_or(CELL_DIAMETERS * mean_d);
-        let x0 = layout.cover_left + MARGIN;
-        let x1 = layout.cover_right - MARGIN;
-        let nx = ((x1 - x0) / cell).round().max(1.0) as usize;
-        let ny = ((layout.shoe_top - layout.die_floor) / cell)
-            .round()
+        let want = s.air.cell_size.unwrap_or(CELL_DIAMETERS * mean_d);
+        // The die walls lie on cell faces: a whole number of cells across
+        // the die; in 3-D also (if possible) across the slice thickness,
+        // so that a periodic grid has the particles' period.
+        let b0 = layout.die_right - layout.die_left;
+        let k0 = (b0 / want).round().max(1.0);
+        let mut across = k0;
+        if three_d {
+            let misfit = |k: f64| {
+                let c = b0 / k;
+                let m = thickness / c;
+                ((m - m.round()).abs(), (k - k0).abs())
+            };
+            for k in (k0 as i64 - 3).max(1)..=(k0 as i64 + 3) {
+                let k = k as f64;
+                if misfit(k).partial_cmp(&misfit(across)) == Some(std::cmp::Ordering::Less) {
+                    across = k;
+                }
+            }
+        }
+        let cell = b0 / across;
+        // A stationary shoe's fixed walls bound the gas (the grid spans its
+        // inside); a moving shoe's walls are not seen by the gas (the grid
+        // spans the whole run).
+        let (xl, xr) = if moving {
+            (layout.cover_left + MARGIN, layout.cover_right - MARGIN)
+        } else {
+            (layout.shoe_left, layout.shoe_right)
+        };
+        let left = ((layout.die_left - xl) / cell).round().max(0.0);
+        let right = ((xr - layout.die_right) / cell).round().max(0.0);
+        let x0 = layout.die_left - left * cell;
+        let x1 = layout.die_right + right * cell;
+        let nx = (left + across + right) as usize;
+        let ny = ((layout.shoe_top - layout.die_floor) / cell - 1e-9)
+            .ceil()
             .max(1.0) as usize;
         let nz = if three_d {
             (thickness / cell).round().max(1.0) as usize
@@ -599,18 +633,27 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
             molar_mass: 0.0288,
             blocked: vec![
                 Aabb {
-                    min: DVec3::new(x0, layout.die_floor, 0.0),
-                    max: DVec3::new(layout.die_left, layout.die_top, zmax),
+                    min: DVec3::new(x0, layout.die_floor, -zmax),
+                    max: DVec3::new(layout.die_left, layout.die_top, 2.0 * zmax),
                 },
                 Aabb {
-                    min: DVec3::new(layout.die_right, layout.die_floor, 0.0),
-                    max: DVec3::new(x1, layout.die_top, zmax),
+                    min: DVec3::new(layout.die_right, layout.die_floor, -zmax),
+                    max: DVec3::new(x1, layout.die_top, 2.0 * zmax),
                 },
             ],
+            coupling_interval: s.air.coupling_interval,
+            punch_wall,
         }
     });
     if let Some(cell) = s.air.cell_size {
         c.positive("air.cell_size", cell)?;
+    }
+    if s.air.coupling_interval == Some(0) {
+        return Err(c.err(
+            "air.coupling_interval",
+            Some(0.0),
+            "must be a whole number of DEM steps >= 1 (leave it out for the automatic choice)",
+        ));
     }
 
     Ok(Case {

@@ -115,6 +115,9 @@ pub struct Air {
     /// Gas cell size; default 4 mean particle diameters (physics.md §2.3).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cell_size: Option<f64>,
+    /// DEM steps per gas step; default chosen from stability limits.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_interval: Option<u64>,
 }
 
 /// A normal size distribution cut into `fractions` classes evenly spaced

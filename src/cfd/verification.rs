@@ -1,0 +1,456 @@
+//! Verification of the gas phase against analytical results
+//! (issue: air, two-way coupling). Each test states its reference.
+
+use crate::case::{Dimension, GasBoundary};
+use crate::cfd::GasPhase;
+use crate::cfd::grid::CellKind;
+use crate::cfd::test_support::{gas_case, particles2, particles3};
+use crate::dem::dim::{Dim, Dim3};
+use crate::dem::particles::Particles;
+use glam::DVec3;
+use std::f64::consts::PI;
+
+const MU: f64 = 1.8e-5;
+const G: f64 = 9.81;
+
+fn rho_air(gas: &GasPhase) -> f64 {
+    gas.props.density(gas.props.p0)
+}
+
+/// Advance particles with the fluid force and gravity (symplectic Euler)
+/// and the gas with them, `steps` times, interval 1.
+fn fall<D: Dim>(gas: &mut GasPhase, p: &mut Particles<D>, dt: f64, steps: u64, g: D::V) {
+    gas.interval = 1;
+    for k in 0..steps {
+        gas.couple(p, k, k as f64 * dt, dt);
+        for i in 0..p.len() {
+            let a = p.fluid_force[i] * p.inv_mass[i] + g;
+            p.vel[i] += a * dt;
+            let v = p.vel[i];
+            p.pos[i] += v * dt;
+        }
+    }
+}
+
+/// Terminal velocity of a sphere from the Di Felice force balance at ε = 1:
+/// (ρ_s − ρ_f) V g = ½ C_D(Re) ρ_f (π d²/4) v² with C_D = (0.63 + 4.8/√Re)²,
+/// Re = ρ_f d v / μ (χ drops out at ε = 1). Solved by bisection.
+fn terminal_velocity(d: f64, rho_s: f64, rho_f: f64) -> f64 {
+    let weight = (rho_s - rho_f) * PI / 6.0 * d * d * d * G;
+    let drag = |v: f64| {
+        let re = rho_f * d * v / MU;
+        0.5 * (0.63 + 4.8 / re.sqrt()).powi(2) * rho_f * PI / 4.0 * d * d * v * v
+    };
+    let (mut lo, mut hi) = (1e-6, 100.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if drag(mid) < weight {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// A 100 µm, 1500 kg/m³ sphere released from rest in still air in a
+/// tall closed box reaches the Di Felice terminal velocity at ε = 1
+/// (Re ≈ 2.6). The particle's drag pushes its own cell's gas down, so the
+/// measured slip is below the fall speed by about that cell's velocity;
+/// with cells 200 diameters wide (20 mm) that disturbance is < 1 % and the
+/// fall speed is within 2 % of the analytical value. The error falls as
+/// the cells grow (printed for 5, 10 and 20 mm cells), which is the
+/// unresolved model's known dependence on the cell-to-particle size ratio.
+#[test]
+fn single_sphere_reaches_di_felice_terminal_velocity() {
+    let d = 1e-4;
+    let mut errors = vec![];
+    for h in [5e-3, 10e-3, 20e-3] {
+        let (case, spec) = gas_case(
+            Dimension::Three,
+            [5, (0.3 / h) as usize, 5],
+            h,
+            [GasBoundary::Wall; 6],
+        );
+        let mut gas = GasPhase::new(&case, &spec, d, 1e-4, 1.0);
+        let vt = terminal_velocity(d, 1500.0, rho_air(&gas));
+        let top = 0.3 - 0.5 * h;
+        let mut p = particles3(&[([2.5 * h, top, 2.5 * h], 0.5 * d)]);
+        fall(&mut gas, &mut p, 2e-4, 1500, DVec3::new(0.0, -G, 0.0));
+        let v = -p.vel[0].y;
+        let c = gas.grid.locate(p.pos[0].to_array()).expect("inside");
+        let u_cell = -gas.cell_velocity(c)[1];
+        let err = (v - vt) / vt;
+        println!(
+            "cell {:.0} mm: fall speed {v:.5} m/s, Di Felice {vt:.5} m/s, error {:+.3} %, own-cell gas speed {:.2} % of it",
+            h * 1e3,
+            err * 100.0,
+            u_cell / v * 100.0
+        );
+        errors.push(err.abs());
+    }
+    assert!(
+        errors[2] < 0.02,
+        "20 mm cells: error {:.3} %",
+        errors[2] * 100.0
+    );
+    assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
+}
+
+/// In vacuum (no gas phase) a sphere falls freely: v = g t exactly for
+/// the leapfrog integrator with a constant force (to round-off).
+#[test]
+fn vacuum_free_fall() {
+    let (case, _) = gas_case(Dimension::Three, [1, 1, 1], 1e-3, [GasBoundary::Wall; 6]);
+    let mut case = case;
+    case.gas = None;
+    let mut w = crate::dem::world::World::<Dim3>::from_case(&case).unwrap();
+    let mut st = crate::dem::world::Stepper::new();
+    for _ in 0..1000 {
+        st.step(&mut w).unwrap();
+    }
+    let v = w.particles.vel[0].y;
+    assert!((v + G * w.time).abs() < 1e-12 * G * w.time.max(1.0), "{v}");
+    assert_eq!(w.particles.fluid_force[0], DVec3::ZERO);
+}
+
+/// Flow through a fixed bed: particles on a lattice (ε ≈ 0.62) move up at
+/// V through gas held in a closed column, so in the steady state the gas
+/// is at rest and the superficial slip is U = ε V. The momentum balance of
+/// Eq. 2.37 with the fluid force Eq. 2.30 then gives the pressure gradient
+///     dp/dy + ρ_f g = n F_d,   F_d = ½ C_D(Re) ρ_f (π d²/4) U² ε^-(χ+1),
+/// n the particles per volume, Re = ρ_f d U / μ, C_D and χ of Di Felice
+/// (1994) — whose correlation is the drag part ε F_d. Checked to 5 % at
+/// Re ≈ 0.5 and 15; Ergun's equation is printed for comparison.
+#[test]
+fn packed_bed_pressure_drop_matches_di_felice() {
+    let h = 1e-3;
+    let d = 3e-4;
+    let ny = 8;
+    for v_up in [0.025, 0.8] {
+        let (case, spec) = gas_case(
+            Dimension::Three,
+            [2, ny, 2],
+            h,
+            [
+                GasBoundary::Periodic,
+                GasBoundary::Periodic,
+                GasBoundary::Wall,
+                GasBoundary::Wall,
+                GasBoundary::Periodic,
+                GasBoundary::Periodic,
+            ],
+        );
+        let mut gas = GasPhase::new(&case, &spec, d, 1e-5, 1.0);
+        let mut list = vec![];
+        for ci in 0..2 {
+            for cj in 0..ny {
+                for ck in 0..2 {
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            for c in 0..3 {
+                                let q = |cell: usize, s: usize| {
+                                    (cell as f64 + (s as f64 + 0.5) / 3.0) * h
+                                };
+                                list.push(([q(ci, a), q(cj, b), q(ck, c)], 0.5 * d));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let mut p = particles3(&list);
+        for v in &mut p.vel {
+            *v = DVec3::new(0.0, v_up, 0.0);
+        }
+        gas.interval = 1;
+        for k in 0..3000 {
+            gas.couple(&mut p, k, k as f64 * 1e-5, 1e-5);
+        }
+        let g = &gas.grid;
+        let eps = gas.eps[g.interior(0, 3, 0)];
+        let (lo, hi) = (g.interior(0, 2, 0), g.interior(0, 5, 0));
+        let dpdy = (gas.p[hi] - gas.p[lo]) / (3.0 * h);
+        let rho = gas.props.density(gas.p[lo]);
+        let measured = dpdy + rho * G;
+        let n = 27.0 / (h * h * h);
+        let u_sup = eps * v_up;
+        let re = rho * d * u_sup / MU;
+        let cd = (0.63 + 4.8 / re.sqrt()).powi(2);
+        let chi = 3.7 - 0.65 * (-(1.5 - re.log10()).powi(2) / 2.0).exp();
+        let expected =
+            n * 0.5 * cd * rho * PI / 4.0 * d * d * u_sup * u_sup * eps.powf(-(chi + 1.0));
+        let ergun = 150.0 * MU * (1.0 - eps).powi(2) * u_sup / (eps.powi(3) * d * d)
+            + 1.75 * rho * (1.0 - eps) * u_sup * u_sup / (eps.powi(3) * d);
+        let umax = gas.u[1].iter().fold(0.0f64, |m, u| m.max(u.abs()));
+        println!(
+            "Re {re:.2}, ε {eps:.4}: ΔP/L {measured:.1} Pa/m, Di Felice {expected:.1} Pa/m ({:+.3} %), Ergun {ergun:.1} Pa/m; gas |u| ≤ {umax:.2e} m/s",
+            (measured / expected - 1.0) * 100.0
+        );
+        // The bed moving up drags the gas up against the closed top, so
+        // the pressure rises upward.
+        assert!(
+            (measured / expected - 1.0).abs() < 0.05,
+            "Re {re}: {measured} vs {expected}"
+        );
+    }
+}
+
+/// Gas mass in a closed box with moving particles is conserved to the
+/// solver tolerance over 10⁴ gas steps (relative drift < 1e-10; the
+/// per-step residual bound is 1e-9 Pa of 1e5 Pa); once the particles stop,
+/// the pressure returns to uniform (hydrostatic) atmospheric to 1e-6 Pa —
+/// at the level the conserved mass fixes — and the gas comes to rest.
+#[test]
+fn closed_box_conserves_gas_mass_and_relaxes() {
+    let h = 1e-3;
+    let (case, spec) = gas_case(Dimension::Three, [4, 4, 4], h, [GasBoundary::Wall; 6]);
+    let mut gas = GasPhase::new(&case, &spec, 3e-4, 1e-5, 1.0);
+    let mut list = vec![];
+    for k in 0..40 {
+        let f = |s: u64| ((k as u64 * 2654435761 + s * 97) % 1000) as f64 / 1000.0;
+        list.push((
+            [
+                0.4e-3 + 3.2e-3 * f(1),
+                0.4e-3 + 3.2e-3 * f(2),
+                0.4e-3 + 3.2e-3 * f(3),
+            ],
+            1.5e-4,
+        ));
+    }
+    let mut p = particles3(&list);
+    for (k, v) in p.vel.iter_mut().enumerate() {
+        let s = (k as f64 * 0.7).sin();
+        let c = (k as f64 * 1.3).cos();
+        *v = DVec3::new(0.05 * s, 0.05 * c, 0.03 * s * c);
+    }
+    gas.interval = 1;
+    let dt = 1e-5;
+    gas.couple(&mut p, 0, 0.0, dt);
+    let m0 = gas.mass();
+    let ep0: f64 = gas
+        .grid
+        .interior_cells()
+        .map(|c| gas.eps[c] * gas.p[c])
+        .sum();
+    for k in 1..10_000u64 {
+        for i in 0..p.len() {
+            let mut x = p.pos[i] + p.vel[i] * dt;
+            for a in 0..3 {
+                if x[a] < 0.3e-3 || x[a] > 3.7e-3 {
+                    p.vel[i][a] = -p.vel[i][a];
+                    x[a] = p.pos[i][a];
+                }
+            }
+            p.pos[i] = x;
+        }
+        gas.couple(&mut p, k, k as f64 * dt, dt);
+    }
+    let m1 = gas.mass();
+    println!(
+        "gas mass drift over 1e4 steps: {:.3e} (relative)",
+        (m1 - m0) / m0
+    );
+    assert!(((m1 - m0) / m0).abs() < 1e-10, "{m0} -> {m1}");
+    // Particles stop: the gas relaxes to hydrostatic equilibrium.
+    for v in &mut p.vel {
+        *v = DVec3::ZERO;
+    }
+    let mean = |gas: &GasPhase| {
+        let g = &gas.grid;
+        let (mut s, mut w) = (0.0, 0.0);
+        for c in g.interior_cells() {
+            s += gas.eps[c] * gas.p[c];
+            w += gas.eps[c];
+        }
+        s / w
+    };
+    let mut rest = gas.clone();
+    rest.at_rest();
+    // Gas motion in a 4 mm box decays viscously in about 10 ms; 0.2 s.
+    for k in 10_000..30_000u64 {
+        gas.couple(&mut p, k, k as f64 * dt, dt);
+    }
+    // Hydrostatic reference with the same mean.
+    let g = &gas.grid;
+    let shift = mean(&gas) - {
+        let (mut s, mut w) = (0.0, 0.0);
+        for c in g.interior_cells() {
+            s += gas.eps[c] * rest.p[c];
+            w += gas.eps[c];
+        }
+        s / w
+    };
+    // Mass conservation fixes the level: Σ ε (p_h + shift) = Σ ε₀ p₀ (the
+    // particles moved within the hydrostatic gradient, so the level moves
+    // by ~1e-5 Pa).
+    let (eph, e1): (f64, f64) = g
+        .interior_cells()
+        .map(|c| (gas.eps[c] * rest.p[c], gas.eps[c]))
+        .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let expected_shift = (ep0 - eph) / e1;
+    let dev = g
+        .interior_cells()
+        .map(|c| (gas.p[c] - rest.p[c] - shift).abs())
+        .fold(0.0, f64::max);
+    let umax = (0..3)
+        .flat_map(|a| gas.u[a].iter())
+        .fold(0.0f64, |m, u| m.max(u.abs()));
+    println!(
+        "after stopping: level shift {shift:.6e} Pa (mass balance: {expected_shift:.6e} Pa), non-hydrostatic {dev:.3e} Pa, |u| ≤ {umax:.3e} m/s"
+    );
+    assert!(
+        (shift - expected_shift).abs() < 1e-6,
+        "{shift} vs {expected_shift}"
+    );
+    assert!(dev < 1e-6, "{dev}");
+    assert!(umax < 1e-6, "{umax}");
+}
+
+/// Hydrostatic gas at rest stays at rest: no spurious currents above
+/// 1e-6 m/s after 10⁴ steps, in a closed box and under an open top, with
+/// and without particles at rest in it (2-D and 3-D).
+#[test]
+fn hydrostatic_gas_stays_at_rest() {
+    for (dim, top) in [
+        (Dimension::Three, GasBoundary::Wall),
+        (Dimension::Three, GasBoundary::Outflow),
+        (Dimension::Two, GasBoundary::Outflow),
+    ] {
+        let cells = if dim == Dimension::Two {
+            [6, 8, 1]
+        } else {
+            [4, 6, 4]
+        };
+        let mut faces = [GasBoundary::Wall; 6];
+        faces[3] = top;
+        let (case, spec) = gas_case(dim, cells, 1e-3, faces);
+        let mut gas = GasPhase::new(&case, &spec, 2e-4, 1e-5, 1.0);
+        gas.interval = 1;
+        let steps = 10_000u64;
+        let umax = if dim == Dimension::Two {
+            let mut p = particles2(&[([1.5e-3, 0.2e-3], 1e-4), ([3.3e-3, 2.5e-3], 1e-4)]);
+            for k in 0..steps {
+                gas.couple(&mut p, k, k as f64 * 1e-5, 1e-5);
+            }
+            (0..2)
+                .flat_map(|a| gas.u[a].iter())
+                .fold(0.0f64, |m, u| m.max(u.abs()))
+        } else {
+            let mut p = particles3(&[([1.5e-3, 0.2e-3, 1.5e-3], 1e-4)]);
+            for k in 0..steps {
+                gas.couple(&mut p, k, k as f64 * 1e-5, 1e-5);
+            }
+            (0..3)
+                .flat_map(|a| gas.u[a].iter())
+                .fold(0.0f64, |m, u| m.max(u.abs()))
+        };
+        println!("{dim:?}, top {top:?}: |u| ≤ {umax:.3e} m/s after {steps} steps");
+        assert!(umax < 1e-6, "{dim:?} {top:?}: {umax}");
+        let g = &gas.grid;
+        assert!(g.interior_cells().all(|c| g.kind[c] == CellKind::Fluid));
+    }
+}
+
+/// Suction with an empty die under a powder layer (scenarios.md §D): a
+/// punch at the die opening moves down at 0.1 m/s for 10 ms (2-D, 1 mm die,
+/// 0.1 mm cells), a fixed 0.25 mm layer of 50 µm particles lies across the
+/// opening, the top is open. While the punch moves, gas flows into the die
+/// behind it (die centre-line u_y close to −v_p: the die is empty) and the
+/// pressure below the powder falls (the gas has to be drawn through the
+/// layer: Darcy-like pressure drop); after the punch stops the flow dies
+/// away and the pressure recovers to hydrostatic. Gas mass is conserved
+/// through the moving-wall layer changes: the grid's gas equals the
+/// initial gas plus what entered through the open top.
+#[test]
+fn suction_draws_gas_into_the_die_and_recovers() {
+    use crate::case::{Aabb, WallShape, WallSpec};
+    let h = 1e-4;
+    let (mut case, mut spec) = gas_case(
+        Dimension::Two,
+        [30, 30, 1],
+        h,
+        [
+            GasBoundary::Wall,
+            GasBoundary::Wall,
+            GasBoundary::Wall,
+            GasBoundary::Outflow,
+            GasBoundary::Wall,
+            GasBoundary::Wall,
+        ],
+    );
+    let (die_l, die_r, die_top) = (1e-3, 2e-3, 1.5e-3);
+    for (a, b) in [(0.0, die_l), (die_r, 3e-3)] {
+        spec.blocked.push(Aabb {
+            min: DVec3::new(a, 0.0, -1.0),
+            max: DVec3::new(b, die_top, 1.0),
+        });
+    }
+    case.walls.push(WallSpec {
+        shape: WallShape::Segment {
+            start: DVec3::new(die_l, die_top, 0.0),
+            end: DVec3::new(die_r, die_top, 0.0),
+        },
+        material: 0,
+        velocity: DVec3::new(0.0, -0.1, 0.0),
+        start_time: 0.0,
+        stop_time: 0.01,
+        remove_at: 1e30,
+    });
+    spec.punch_wall = Some(case.walls.len() - 1);
+    let d = 5e-5;
+    let mut list = vec![];
+    for row in 0..5 {
+        let y = die_top + 0.5 * d + row as f64 * 0.866 * d;
+        let shift = if row % 2 == 0 { 0.0 } else { 0.5 * d };
+        let mut x = 0.5 * d + shift;
+        while x < 3e-3 - 0.5 * d {
+            list.push(([x, y], 0.5 * d));
+            x += d;
+        }
+    }
+    let mut p = particles2(&list);
+    let mut gas = GasPhase::new(&case, &spec, d, 1e-5, 1.0);
+    gas.interval = 1;
+    let dt = 1e-5;
+    let g = gas.grid.clone();
+    let centre = |j: usize| g.interior(15, j, 0);
+    let mut m0 = 0.0;
+    let mut during = (0.0, 0.0);
+    for k in 0..2500u64 {
+        let t = k as f64 * dt;
+        gas.couple(&mut p, k, t, dt);
+        if k == 0 {
+            // Gas before the first step: after it plus what it let out.
+            m0 = gas.mass() + gas.stats.outflow_mass;
+        }
+        if k == 800 {
+            // Punch face at 1.5 − 0.8 = 0.7 mm: the die cell at 1.0–1.1 mm.
+            let c = centre(10);
+            assert_eq!(gas.grid.kind[c], CellKind::Fluid);
+            assert_eq!(gas.grid.kind[centre(6)], CellKind::MovingWall);
+            assert_eq!(gas.grid.kind[centre(3)], CellKind::Inactive);
+            during = (gas.p[c] - gas.props.p0, gas.cell_velocity(c)[1]);
+        }
+    }
+    let c = centre(10);
+    let rest = {
+        let mut r = gas.clone();
+        r.at_rest();
+        r.p[c]
+    };
+    let after = (gas.p[c] - rest, gas.cell_velocity(c)[1]);
+    let balance = (gas.mass() + gas.stats.outflow_mass - m0) / m0;
+    println!(
+        "during suction: p - p0 {:.3} Pa, u_y {:.4} m/s; 15 ms after the stop: p - p_rest {:.2e} Pa, u_y {:.2e} m/s; mass balance {balance:.2e}",
+        during.0, during.1, after.0, after.1
+    );
+    assert!(during.1 < -0.08 && during.1 > -0.12, "{during:?}");
+    assert!(during.0 < -1.0, "{during:?}");
+    assert!(after.0.abs() < 1e-3 && after.1.abs() < 1e-4, "{after:?}");
+    assert!(balance.abs() < 1e-9, "{balance}");
+    // The punch stopped with its face at 0.5 mm, on a layer boundary: the
+    // layer above is gas, the one below static wall.
+    assert_eq!(gas.grid.kind[centre(5)], CellKind::Fluid);
+    assert_eq!(gas.grid.kind[centre(4)], CellKind::Wall);
+}
