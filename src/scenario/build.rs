@@ -631,16 +631,16 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
             temperature: 293.0,
             pressure: 101325.0,
             molar_mass: 0.0288,
-            blocked: vec![
-                Aabb {
-                    min: DVec3::new(x0, layout.die_floor, -zmax),
-                    max: DVec3::new(layout.die_left, layout.die_top, 2.0 * zmax),
-                },
-                Aabb {
-                    min: DVec3::new(layout.die_right, layout.die_floor, -zmax),
-                    max: DVec3::new(x1, layout.die_top, 2.0 * zmax),
-                },
-            ],
+            // Solid beside the die, below its opening (when the grid
+            // reaches beyond the die on that side).
+            blocked: [(x0, layout.die_left), (layout.die_right, x1)]
+                .into_iter()
+                .filter(|(a, b)| b - a > 0.5 * cell)
+                .map(|(a, b)| Aabb {
+                    min: DVec3::new(a, layout.die_floor, -zmax),
+                    max: DVec3::new(b, layout.die_top, 2.0 * zmax),
+                })
+                .collect(),
             coupling_interval: s.air.coupling_interval,
             punch_wall,
         }
