@@ -1,11 +1,11 @@
 //! Cell fields on the gas grid: the extension point for gas pressure and
 //! gas velocity pictures and ParaView files.
 //!
-//! The gas phase does not exist yet. When it does, it hands the output a
-//! [`GasFrame`] — the grid of the case's `[gas]` section
-//! ([`CellGrid::from_spec`]) and named [`CellField`]s of its cell values
-//! (e.g. "pressure" with 1 component, "velocity" with 3) — through
-//! `FrameWriter::frame_with` (`frames.rs`), and nothing else changes:
+//! In air the run loop hands the output a [`GasFrame`] — the interior
+//! cells of the gas grid (`cfd::GasPhase`; [`CellGrid::from_spec`] gives
+//! the same grid from a case) and named [`CellField`]s of its cell values
+//! ("p - p0" with 1 component, "gas velocity" with 3, "void fraction") —
+//! through `FrameWriter::frame_with` (`frames.rs`):
 //! - pictures: [`draw_scalar_field`] paints a scalar field (or one
 //!   component, or the magnitude of a vector field) behind the particles
 //!   with any [`ColourScale`], and the snapshot's panel gets its labelled
