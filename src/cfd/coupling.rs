@@ -48,9 +48,13 @@ impl GasPhase {
             }
             self.started = true;
             self.at_rest();
+            if let Some(pu) = self.punch.clone() {
+                pu.open_fractions(t, &self.grid, &mut self.scratch.open);
+            }
             self.deposit(particles);
             // The gas fills the voids at p0 when it is switched on.
             self.eps.clone_from(&self.scratch.eps_new);
+            self.cap.clone_from(&self.scratch.cap_new);
         } else if !step.is_multiple_of(self.interval) {
             return None;
         }
@@ -59,6 +63,7 @@ impl GasPhase {
             Some(pu) => {
                 let mut changes = std::mem::take(&mut self.scratch.changes);
                 pu.update(t, &mut self.grid, &mut changes);
+                pu.open_fractions(t, &self.grid, &mut self.scratch.open);
                 self.deposit(particles);
                 self.apply_kind_changes(&changes);
                 self.scratch.changes = changes;
@@ -75,29 +80,25 @@ impl GasPhase {
         Some(rep)
     }
 
-    /// Hand the gas of moving-wall layers the punch face has passed to
-    /// their cells, and that of a frozen layer to the cell above.
+    /// A layer the punch face has left becomes an interior cell at the
+    /// pressure of the cell above, taking its share of that cell's gas
+    /// (which held the layer's opened part): mass is conserved and the
+    /// pressure continuous. Layers are handled top down, so a layer passed
+    /// within one gas step (rare) takes the gas of the one above it.
     fn apply_kind_changes(&mut self, ch: &super::punch::KindChanges) {
         let g = &self.grid;
         let sy = g.stride[1];
-        for &c in &ch.activated {
-            let e = self.scratch.eps_new[c];
-            if self.acc[c] > 0.0 {
-                self.p[c] = self.acc[c] / e;
-            } else {
-                // Skipped a layer within one gas step: take the pressure
-                // above (rare; the automatic interval avoids it).
-                self.p[c] = self.p[c + sy];
-            }
-            self.eps[c] = e;
-            self.acc[c] = 0.0;
-        }
-        for &c in &ch.frozen {
+        let mut cells = ch.activated.clone();
+        cells.sort_by_key(|&c| std::cmp::Reverse(g.coords(c)[1]));
+        for c in cells {
             let up = c + sy;
+            let share = self.scratch.cap_new[c];
+            self.p[c] = self.p[up];
+            self.eps[c] = self.scratch.eps_new[c];
+            self.cap[c] = share;
             if g.kind[up] == CellKind::Fluid {
-                self.p[up] += self.acc[c] / self.eps[up];
+                self.cap[up] = (self.cap[up] - share).max(0.0);
             }
-            self.acc[c] = 0.0;
         }
     }
 

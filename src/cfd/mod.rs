@@ -102,9 +102,10 @@ pub struct GasPhase {
     pub eps: Vec<f64>,
     /// Face velocities per axis (see [`grid`]), m/s.
     pub u: [Vec<f64>; 3],
-    /// Gas that has flowed into each moving-wall cell (ε p units, Pa):
-    /// handed to the cell when the punch face passes it.
-    pub acc: Vec<f64>,
+    /// Gas capacity per cell volume at the last gas step: ε, plus for the
+    /// cell above a punch face the opened part of the punch layer (see
+    /// [`punch`]). The cell's gas mass is cap · p · ΔV / (RT/M).
+    pub cap: Vec<f64>,
     pub punch: Option<Punch>,
     /// DEM steps per gas step.
     pub interval: u64,
@@ -147,7 +148,7 @@ impl GasPhase {
             p: vec![props.p0; len],
             eps: vec![1.0; len],
             u: [vec![0.0; len], vec![0.0; len], vec![0.0; len]],
-            acc: vec![0.0; len],
+            cap: vec![1.0; len],
             punch,
             interval: interval.max(1),
             start_time: spec.start_time,
@@ -193,7 +194,7 @@ impl GasPhase {
             u.fill(0.0);
         }
         self.eps.fill(1.0);
-        self.acc.fill(0.0);
+        self.cap.fill(1.0);
         if let Some(pu) = self.punch.clone() {
             pu.apply_initial(&mut self.grid);
         }
@@ -210,16 +211,14 @@ impl GasPhase {
         }
     }
 
-    /// Total gas mass in the grid, kg: Σ ε p ΔV / (RT/M) over fluid cells
-    /// plus what moving-wall cells hold.
+    /// Total gas mass in the grid, kg: Σ cap p ΔV / (RT/M) over fluid
+    /// cells.
     pub fn mass(&self) -> f64 {
         let g = &self.grid;
         let mut s = 0.0;
         for c in g.interior_cells() {
-            match g.kind[c] {
-                CellKind::Fluid => s += self.eps[c] * self.p[c],
-                CellKind::MovingWall => s += self.acc[c],
-                _ => {}
+            if g.kind[c] == CellKind::Fluid {
+                s += self.cap[c] * self.p[c];
             }
         }
         s * g.cell_volume() / self.props.c2

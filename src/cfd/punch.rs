@@ -8,11 +8,15 @@
 //! becomes the moving wall; once the punch has stopped, the layer holding
 //! its face becomes a static wall.
 //!
-//! Gas mass is conserved through these changes: gas that flows through the
-//! moving face into the moving-wall layer is held by that layer
-//! (`GasPhase::acc`) and becomes the new interior cell's gas when the face
-//! has passed (its pressure is that mass over its void volume); when the
-//! punch stops, what the layer holds goes to the cell above it.
+//! Gas mass is conserved through these changes, and the pressure stays
+//! continuous: the part of the moving-wall layer the face has already
+//! opened (fraction f of the layer) belongs to the gas of the interior cell
+//! just above it, whose gas capacity is (1 + f) ΔV less the solid volume of
+//! both (`GasPhase::cap`). The moving face itself then carries no flux —
+//! the growing capacity is what draws the gas down. When the face leaves
+//! the layer (f = 1) the layer becomes an interior cell at the pressure of
+//! the cell above and takes its share of that cell's gas; when the punch
+//! stops inside a layer, the opened part stays with the cell above.
 
 use crate::case::WallSpec;
 use crate::cfd::grid::{CellKind, Grid};
@@ -96,6 +100,23 @@ impl Punch {
             }
         } else {
             CellKind::Inactive
+        }
+    }
+
+    /// The cells whose gas capacity includes an opened part of a punch
+    /// layer at time t, with that fraction f ∈ [0, 1]: the interior cell
+    /// just above the layer holding the face.
+    pub fn open_fractions(&self, t: f64, grid: &Grid, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        let y = self.face(t);
+        let tol = 1e-9 * grid.h;
+        for &(c, lo, hi) in &self.cells {
+            if lo < y - tol && hi >= y - tol {
+                let up = c as usize + grid.stride[1];
+                if grid.kind[up] == CellKind::Fluid {
+                    out.push((up, ((hi - y) / grid.h).clamp(0.0, 1.0)));
+                }
+            }
         }
     }
 

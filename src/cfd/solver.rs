@@ -27,10 +27,11 @@
 //!    the solver tolerance;
 //! 3. face velocities from the new pressure.
 //!
-//! Boundaries: static walls hold zero normal velocity and no slip (mirror
-//! ghost values); a moving-wall layer moves its face at the punch velocity
-//! (the gas that crosses it is held for the punch layer logic); outflow
-//! ghosts hold p0 with free slip; periodic ghosts copy their images.
+//! Boundaries: walls hold zero normal velocity and no slip (mirror ghost
+//! values; a moving-wall layer's tangential ghost moves with the punch); a
+//! punch's opened volume enters as the growing gas capacity of the cell
+//! above it ([`punch`](super::punch)); outflow ghosts hold p0 with free
+//! slip; periodic ghosts copy their images.
 
 use super::GasPhase;
 use super::grid::CellKind;
@@ -64,6 +65,10 @@ pub const MAX_ITER: u32 = 5000;
 pub struct Scratch {
     pub face: [Vec<Face>; 3],
     pub eps_new: Vec<f64>,
+    /// Gas capacity per cell volume now (see `GasPhase::cap`).
+    pub cap_new: Vec<f64>,
+    /// Cells above a punch face and the opened fraction of its layer.
+    pub open: Vec<(usize, f64)>,
     pub solid: Vec<f64>,
     pub beta: Vec<f64>,
     pub bv: [Vec<f64>; 3],
@@ -144,19 +149,6 @@ impl GasPhase {
         self.scratch.face[a][self.grid.image[f] as usize]
     }
 
-    /// Prescribed velocity of a closed face along `a` at index `f`: the
-    /// punch velocity for the vertical face of a moving-wall cell, else 0.
-    fn wall_velocity(&self, a: usize, f: usize, punch_v: f64) -> f64 {
-        let g = &self.grid;
-        if a == 1
-            && (g.eff(f) == CellKind::MovingWall || g.eff(f - g.stride[1]) == CellKind::MovingWall)
-        {
-            punch_v
-        } else {
-            0.0
-        }
-    }
-
     /// Velocity of component `a` at the neighbour of face `f` one cell
     /// along `b` in direction `dir` (±1), with the boundary rules: solved
     /// or synced values where gas, mirror (no slip) at walls, equal (free
@@ -235,11 +227,13 @@ impl GasPhase {
                 g.sync(&mut s.bv[a]);
             }
         }
-        // Prescribed velocities on closed faces.
+        // Closed faces carry no flux. (A punch face moves, but the volume it
+        // opens is counted in the capacity of the cell above it, so the gas
+        // is drawn down by that cell's growing capacity, not by a flux.)
         for a in 0..ndim {
             for f in 0..len {
                 if self.scratch.face[a][f] == Face::Closed {
-                    self.u[a][f] = self.wall_velocity(a, f, punch_v);
+                    self.u[a][f] = 0.0;
                 }
             }
             let g = &self.grid;
@@ -328,10 +322,10 @@ impl GasPhase {
         let k_dt = dt / h;
         for &c in &s.rows {
             let c = c as usize;
-            let en = s.eps_new[c];
+            let cn = s.cap_new[c];
             let pc = self.p[c];
-            let mut diag = en;
-            let mut b = (self.eps[c] - en) * pc;
+            let mut diag = cn;
+            let mut b = (self.cap[c] - cn) * pc;
             let mut col = [u32::MAX; WIDTH];
             let mut coef = [0.0; WIDTH];
             let mut k = 0;
@@ -354,12 +348,7 @@ impl GasPhase {
                                 k += 1;
                             }
                         }
-                        Face::Closed => {
-                            let out = sigma * self.u[a][f];
-                            diag += k_dt * out * en;
-                            b -= k_dt * out * en * pc;
-                        }
-                        Face::None => {}
+                        Face::Closed | Face::None => {}
                     }
                 }
             }
@@ -376,7 +365,7 @@ impl GasPhase {
         }
         g.sync(&mut self.p);
 
-        // 3. New face velocities; gas into moving-wall layers; outflow.
+        // 3. New face velocities; what left through open boundaries.
         let mut outflow = 0.0;
         for a in 0..ndim {
             let sa = g.stride[a];
@@ -393,26 +382,13 @@ impl GasPhase {
                             outflow -= k_dt * s.ep[a][f] * u;
                         }
                     }
-                    Face::Closed => {
-                        let u = self.u[a][f];
-                        if u != 0.0 {
-                            let l = f - sa;
-                            let (fluid, wall, out) = if g.kind[l] == CellKind::Fluid {
-                                (l, f, u)
-                            } else {
-                                (f, l, -u)
-                            };
-                            if g.kind[wall] == CellKind::MovingWall {
-                                self.acc[wall] += k_dt * out * s.eps_new[fluid] * self.p[fluid];
-                            }
-                        }
-                    }
-                    Face::None => {}
+                    Face::Closed | Face::None => {}
                 }
             }
             g.sync(&mut self.u[a]);
         }
         std::mem::swap(&mut self.eps, &mut s.eps_new);
+        std::mem::swap(&mut self.cap, &mut s.cap_new);
         let outflow_mass = outflow * g.cell_volume() / c2;
         self.stats.steps += 1;
         self.stats.iterations += u64::from(solve.iterations);

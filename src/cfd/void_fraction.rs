@@ -48,7 +48,9 @@ pub fn own_cell(g: &Grid, x: [f64; 3]) -> u32 {
 }
 
 impl GasPhase {
-    /// Fill `scratch.part_cell` (each particle's own cell) and
+    /// Fill `scratch.part_cell` (each particle's own cell),
+    /// `scratch.cap_new` (gas capacity, see `GasPhase::cap`; needs
+    /// `scratch.open` for the current time) and
     /// `scratch.eps_new` (void fraction of every cell; ghosts: outflow 1,
     /// periodic copies of their images, walls 1).
     pub fn deposit<D: Dim>(&mut self, particles: &Particles<D>) {
@@ -149,6 +151,16 @@ impl GasPhase {
                 s.eps_new[c] = (1.0 - s.solid[c] / dv).clamp(super::EPS_MIN, 1.0);
             }
         }
+        s.cap_new.clone_from(&s.eps_new);
+        // A cell above a punch face also holds the opened part f of the
+        // punch layer (and the particles in it): its void fraction is
+        // over (1 + f) ΔV, its capacity (1 + f) ε.
+        for &(c, f) in &s.open {
+            let e = (1.0 - s.solid[c] / ((1.0 + f) * dv)).clamp(super::EPS_MIN, 1.0);
+            s.eps_new[c] = e;
+            s.cap_new[c] = (1.0 + f) * e;
+        }
+        g.sync(&mut s.cap_new);
         g.sync(&mut s.eps_new);
     }
 }
