@@ -1200,8 +1200,7 @@ const GAS_MAP: &str = "p - p0";
 /// Name of the gas velocity field.
 const GAS_VECTORS: &str = "gas velocity";
 
-/// The gas phase of the filling stage: monolayer depth = mean diameter,
-/// coupling interval from the DEM step and the fastest particle response.
+/// The gas phase of the filling stage (monolayer depth = mean diameter).
 fn new_gas<D: Dim>(case: &Case, spec: &crate::case::GasSpec, w: &World<D>) -> crate::cfd::GasPhase {
     let r = &w.particles.radius;
     let mean_d = if r.is_empty() {
@@ -1209,8 +1208,7 @@ fn new_gas<D: Dim>(case: &Case, spec: &crate::case::GasSpec, w: &World<D>) -> cr
     } else {
         2.0 * r.iter().sum::<f64>() / r.len() as f64
     };
-    let tau = crate::cfd::min_relaxation_time(case, spec);
-    crate::cfd::GasPhase::new(case, spec, mean_d, w.dt, tau)
+    crate::cfd::GasPhase::new(case, spec, mean_d, w.dt)
 }
 
 /// log.txt line describing the gas grid and step.

@@ -88,9 +88,8 @@ impl GasPhase {
     fn apply_kind_changes(&mut self, ch: &super::punch::KindChanges) {
         let g = &self.grid;
         let sy = g.stride[1];
-        let mut cells = ch.activated.clone();
-        cells.sort_by_key(|&c| std::cmp::Reverse(g.coords(c)[1]));
-        for c in cells {
+        // `activated` lists each column bottom layer first: walk it backwards.
+        for &c in ch.activated.iter().rev() {
             let up = c + sy;
             let share = self.scratch.cap_new[c];
             self.p[c] = self.p[up];

@@ -150,17 +150,12 @@ impl Grid {
                 }
                 _ => CellKind::Corner,
             };
-            if w != q {
+            g.kind[c] = own;
+            // A periodic ghost of an interior cell duplicates it; a wrapped
+            // ghost of a ghost keeps the ghost's own kind.
+            if w != q && outside.is_empty() {
                 g.image[c] = g.index(w) as u32;
                 g.kind[c] = CellKind::Periodic;
-                // The image's own kind is set when the loop reaches it; a
-                // wrapped ghost of a ghost keeps the ghost's kind.
-                if !outside.is_empty() {
-                    g.kind[c] = own;
-                    g.image[c] = c as u32;
-                }
-            } else {
-                g.kind[c] = own;
             }
         }
         g
@@ -201,13 +196,6 @@ impl Grid {
     #[inline]
     pub fn interior(&self, i: usize, j: usize, k: usize) -> usize {
         self.index([i + self.off(0), j + self.off(1), k + self.off(2)])
-    }
-
-    /// The cell is in the interior (not a ghost).
-    #[inline]
-    pub fn is_interior(&self, c: usize) -> bool {
-        let q = self.coords(c);
-        (0..self.ndim).all(|a| q[a] >= 1 && q[a] <= self.n[a])
     }
 
     /// Kind that governs cell `c`: its image's kind for a periodic ghost.
@@ -251,17 +239,6 @@ impl Grid {
             q[a] = s as usize + 1;
         }
         Some(self.index(q))
-    }
-
-    /// Interior index along axis `a` of the cell holding coordinate `x`,
-    /// wrapped on a periodic axis; may lie outside 0..n (unwrapped axes).
-    pub fn axis_cell(&self, a: usize, x: f64) -> i64 {
-        let s = ((x - self.origin[a]) / self.h).floor() as i64;
-        if self.periodic[a] {
-            s.rem_euclid(self.n[a] as i64)
-        } else {
-            s
-        }
     }
 
     /// Copy every periodic ghost from its image.
@@ -358,7 +335,5 @@ mod tests {
         assert_eq!(g.dims, [6, 5, 1]);
         assert!((g.cell_volume() - 1e-6 * 5e-5).abs() < 1e-20);
         assert_eq!(g.centre(g.interior(0, 0, 0))[2], 2.5e-5);
-        assert!(g.is_interior(g.interior(3, 2, 0)));
-        assert!(!g.is_interior(g.index([0, 2, 0])));
     }
 }

@@ -126,19 +126,11 @@ pub enum GasSetupError {
 
 impl GasPhase {
     /// The gas of a validated case for particles of mean diameter
-    /// `mean_d`, DEM step `dt` and smallest particle-relaxation time
-    /// `tau_min` (s) — the last two choose the coupling interval unless the
-    /// case fixes it.
-    pub fn new(case: &Case, spec: &GasSpec, mean_d: f64, dt: f64, tau_min: f64) -> Self {
-        let ndim = match case.dimension {
-            Dimension::Two => 2,
-            Dimension::Three => 3,
-        };
-        let grid = Grid::new(spec, ndim, mean_d);
+    /// `mean_d` (the 2-D monolayer thickness) and DEM step `dt`.
+    pub fn new(case: &Case, spec: &GasSpec, mean_d: f64, dt: f64) -> Self {
+        let grid = Grid::new(spec, ndim(case), mean_d);
         let props = GasProps::from_spec(spec, case.gravity.to_array());
-        let interval = spec
-            .coupling_interval
-            .unwrap_or_else(|| auto_interval(&grid, &props, dt, tau_min));
+        let interval = coupling_interval(case, spec, dt);
         let punch = spec
             .punch_wall
             .map(|k| Punch::from_wall(&case.walls[k], &grid));
@@ -259,7 +251,8 @@ impl GasPhase {
     }
 }
 
-/// Gas step from stability and accuracy limits, in DEM steps:
+/// DEM steps per gas step: the case's `coupling_interval` if it gives
+/// one, else the gas step from stability and accuracy limits:
 /// - particles: the explicit drag must resolve the fastest particle
 ///   response, 0.01 τ_min, τ_min = m / (ε K) at ε = [`EPS_DENSE`];
 /// - advection: |u| Δt / h ≤ 0.1 for gas speeds up to 1 m/s;
@@ -268,14 +261,25 @@ impl GasPhase {
 /// The pressure is implicit, so the sound speed sets no limit. For 50 µm
 /// particles in 0.2 mm cells this gives 7.5 µs (about 260 DEM steps); a
 /// gas step costs far less than that many DEM steps.
-pub fn auto_interval(grid: &Grid, props: &GasProps, dt: f64, tau_min: f64) -> u64 {
-    let rho = props.density(props.p0);
-    let nu = props.mu / rho;
-    let h = grid.h;
-    let limit = (0.01 * tau_min)
+pub fn coupling_interval(case: &Case, spec: &GasSpec, dt: f64) -> u64 {
+    if let Some(n) = spec.coupling_interval {
+        return n;
+    }
+    let props = GasProps::from_spec(spec, case.gravity.to_array());
+    let nu = props.mu / props.density(props.p0);
+    let h = spec.cell_size;
+    let limit = (0.01 * min_relaxation_time(case, spec))
         .min(0.1 * h / 1.0)
-        .min(0.25 / grid.ndim as f64 * h * h / nu);
+        .min(0.25 / ndim(case) as f64 * h * h / nu);
     ((limit / dt).floor() as u64).max(1)
+}
+
+/// Active axes of the grid.
+fn ndim(case: &Case) -> usize {
+    match case.dimension {
+        Dimension::Two => 2,
+        Dimension::Three => 3,
+    }
 }
 
 /// Smallest particle relaxation time m / K (ε = [`EPS_DENSE`], slip

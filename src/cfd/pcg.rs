@@ -3,7 +3,7 @@
 //! The pressure system of [`solver`](super::solver) is a symmetric,
 //! strictly diagonally dominant M-matrix with at most six off-diagonal
 //! entries per row (one per face), so it is stored as fixed-width rows and
-//! solved matrix-free by CG with an incomplete-Cholesky IC(0)
+//! solved by CG with an incomplete-Cholesky IC(0)
 //! preconditioner (the reference code's choice, physics.md §2.2). Written
 //! here rather than taken from a sparse crate because the matrix changes
 //! every gas step (a direct factorisation would be redone each time), the

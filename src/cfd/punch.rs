@@ -39,10 +39,8 @@ pub struct Punch {
 /// Kind changes of one update.
 #[derive(Debug, Default, Clone)]
 pub struct KindChanges {
-    /// Cells that became interior (moving wall passed).
+    /// Cells that became interior (the punch face left them).
     pub activated: Vec<usize>,
-    /// Cells that became static wall from moving wall (punch stopped).
-    pub frozen: Vec<usize>,
 }
 
 impl Punch {
@@ -130,18 +128,13 @@ impl Punch {
     /// Kinds at time t; reports what changed.
     pub fn update(&self, t: f64, grid: &mut Grid, out: &mut KindChanges) {
         out.activated.clear();
-        out.frozen.clear();
         for &(c, lo, hi) in &self.cells {
             let c = c as usize;
             let old = grid.kind[c];
             let new = self.kind_at(t, lo, hi, grid.h);
             if new != old {
-                match (old, new) {
-                    (CellKind::MovingWall | CellKind::Inactive, CellKind::Fluid) => {
-                        out.activated.push(c)
-                    }
-                    (CellKind::MovingWall, CellKind::Wall) => out.frozen.push(c),
-                    _ => {}
+                if new == CellKind::Fluid {
+                    out.activated.push(c);
                 }
                 grid.kind[c] = new;
             }

@@ -72,7 +72,7 @@ fn single_sphere_reaches_di_felice_terminal_velocity() {
             h,
             [GasBoundary::Wall; 6],
         );
-        let mut gas = GasPhase::new(&case, &spec, d, 1e-4, 1.0);
+        let mut gas = GasPhase::new(&case, &spec, d, 1e-4);
         let vt = terminal_velocity(d, 1500.0, rho_air(&gas));
         let top = 0.3 - 0.5 * h;
         let mut p = particles3(&[([2.5 * h, top, 2.5 * h], 0.5 * d)]);
@@ -141,7 +141,7 @@ fn packed_bed_pressure_drop_matches_di_felice() {
                 GasBoundary::Periodic,
             ],
         );
-        let mut gas = GasPhase::new(&case, &spec, d, 1e-5, 1.0);
+        let mut gas = GasPhase::new(&case, &spec, d, 1e-5);
         let mut list = vec![];
         for ci in 0..2 {
             for cj in 0..ny {
@@ -205,7 +205,7 @@ fn packed_bed_pressure_drop_matches_di_felice() {
 fn closed_box_conserves_gas_mass_and_relaxes() {
     let h = 1e-3;
     let (case, spec) = gas_case(Dimension::Three, [4, 4, 4], h, [GasBoundary::Wall; 6]);
-    let mut gas = GasPhase::new(&case, &spec, 3e-4, 1e-5, 1.0);
+    let mut gas = GasPhase::new(&case, &spec, 3e-4, 1e-5);
     let mut list = vec![];
     for k in 0..40 {
         let f = |s: u64| ((k as u64 * 2654435761 + s * 97) % 1000) as f64 / 1000.0;
@@ -325,7 +325,7 @@ fn hydrostatic_gas_stays_at_rest() {
         let mut faces = [GasBoundary::Wall; 6];
         faces[3] = top;
         let (case, spec) = gas_case(dim, cells, 1e-3, faces);
-        let mut gas = GasPhase::new(&case, &spec, 2e-4, 1e-5, 1.0);
+        let mut gas = GasPhase::new(&case, &spec, 2e-4, 1e-5);
         gas.interval = 1;
         let steps = 10_000u64;
         let umax = if dim == Dimension::Two {
@@ -410,7 +410,7 @@ fn suction_draws_gas_into_the_die_and_recovers() {
         }
     }
     let mut p = particles2(&list);
-    let mut gas = GasPhase::new(&case, &spec, d, 1e-5, 1.0);
+    let mut gas = GasPhase::new(&case, &spec, d, 1e-5);
     gas.interval = 1;
     let dt = 1e-5;
     let g = gas.grid.clone();

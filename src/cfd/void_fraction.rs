@@ -177,7 +177,7 @@ mod tests {
     #[test]
     fn shares_conserve_volume() {
         let (case, spec) = gas_case(Dimension::Three, [4, 4, 4], 1e-3, [GasBoundary::Wall; 6]);
-        let mut gas = GasPhase::new(&case, &spec, 2e-4, 1e-7, 1.0);
+        let mut gas = GasPhase::new(&case, &spec, 2e-4, 1e-7);
         let r = 1e-4;
         let vol = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
         for x in [1.0e-3, 1.02e-3, 1.5e-3, 1.95e-3] {
@@ -208,7 +208,7 @@ mod tests {
             max: glam::DVec3::new(1e-3, 4e-3, 1.0),
         });
         let d = 4e-4;
-        let mut gas = GasPhase::new(&case, &spec, d, 1e-7, 1.0);
+        let mut gas = GasPhase::new(&case, &spec, d, 1e-7);
         let r = 0.5 * d;
         let vol = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
         let p = crate::cfd::test_support::particles2(&[([1.05e-3, 1.5e-3], r)]);

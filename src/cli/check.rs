@@ -42,21 +42,7 @@ pub fn print(case: &Case, file: &std::path::Path) -> Result<(), SetupError> {
                 "  gas grid             {} × {} × {} cells of {:.3e} m",
                 g.cells[0], g.cells[1], g.cells[2], g.cell_size
             );
-            let ndim = if case.dimension == crate::case::Dimension::Two {
-                2
-            } else {
-                3
-            };
-            let grid = crate::cfd::grid::Grid::new(g, ndim, g.cell_size);
-            let props = crate::cfd::GasProps::from_spec(g, case.gravity.to_array());
-            let n = g.coupling_interval.unwrap_or_else(|| {
-                crate::cfd::auto_interval(
-                    &grid,
-                    &props,
-                    dt,
-                    crate::cfd::min_relaxation_time(case, g),
-                )
-            });
+            let n = crate::cfd::coupling_interval(case, g, dt);
             println!(
                 "  gas step             {:.4e} s = {n} DEM steps ({})",
                 n as f64 * dt,
