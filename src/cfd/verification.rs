@@ -454,3 +454,60 @@ fn suction_draws_gas_into_the_die_and_recovers() {
     assert_eq!(gas.grid.kind[centre(5)], CellKind::Fluid);
     assert_eq!(gas.grid.kind[centre(4)], CellKind::Wall);
 }
+
+/// The viscous stress of Eq. 2.37 (μ_b = 0): a shear wave u_x = A sin(k y)
+/// in a fully periodic box without gravity is divergence-free and not
+/// advected, so it decays as A exp(−ν k² t), ν = μ/ρ_f (Stokes' first
+/// problem in Fourier form). With 32 cells per wavelength the second-order
+/// stencil's rate is low by (kh)²/12 = 0.3 %; checked to 1 % after one
+/// second (amplitude ratio ≈ 0.56), with the pressure staying uniform.
+#[test]
+fn shear_wave_decays_at_the_viscous_rate() {
+    let h = 1e-3;
+    let n = 32;
+    let (mut case, spec) = gas_case(Dimension::Three, [2, n, 2], h, [GasBoundary::Periodic; 6]);
+    case.gravity = DVec3::ZERO;
+    let mut gas = GasPhase::new(&case, &spec, 1e-4, 1e-3);
+    gas.interval = 1;
+    let mut p = particles3(&[]);
+    gas.couple(&mut p, 0, 0.0, 1e-3);
+    let k = 2.0 * PI / (n as f64 * h);
+    let g = gas.grid.clone();
+    let faces: Vec<(usize, f64)> = g
+        .interior_cells()
+        .map(|c| (c, (k * g.centre(c)[1]).sin()))
+        .collect();
+    for &(c, s) in &faces {
+        gas.u[0][c] = 0.01 * s;
+    }
+    let amplitude = |gas: &GasPhase| {
+        let (num, den) = faces.iter().fold((0.0, 0.0), |(a, b), &(c, s)| {
+            (a + gas.u[0][c] * s, b + s * s)
+        });
+        num / den
+    };
+    let a0 = amplitude(&gas);
+    let steps = 1000u64;
+    for step in 1..=steps {
+        gas.couple(&mut p, step, step as f64 * 1e-3, 1e-3);
+    }
+    let nu = MU / rho_air(&gas);
+    let expected = (-nu * k * k * steps as f64 * 1e-3).exp();
+    let ratio = amplitude(&gas) / a0;
+    let spread = g
+        .interior_cells()
+        .map(|c| gas.p[c])
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    println!(
+        "shear wave: amplitude ratio {ratio:.5}, exp(−νk²t) = {expected:.5} ({:+.3} %), pressure spread {:.2e} Pa",
+        (ratio / expected - 1.0) * 100.0,
+        spread.1 - spread.0
+    );
+    assert!(
+        (ratio / expected - 1.0).abs() < 0.01,
+        "{ratio} vs {expected}"
+    );
+    assert!(spread.1 - spread.0 < 1e-6);
+}
