@@ -14,4 +14,5 @@ pub mod output;
 pub mod presets;
 pub mod scenario;
 pub mod simulation;
+pub mod sweep;
 pub mod validation;

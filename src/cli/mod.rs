@@ -3,6 +3,7 @@
 //! invalid input with nothing written, 1 failure during a run).
 
 mod check;
+mod sweep;
 
 use crate::case::{Case, CaseError};
 use crate::presets;
@@ -65,6 +66,23 @@ enum Command {
         #[arg(long, hide = true)]
         stop_after_steps: Option<u64>,
     },
+    /// Run a parameter sweep (a base case and fields to vary): one run directory per run,
+    /// results.csv/json, fits, plots and report.html at the sweep root. Rerun to continue.
+    Sweep {
+        file: PathBuf,
+        /// Sweep directory (default: sweeps/<sweep name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs at once on this machine.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Threads per run (default: cores / jobs).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Farm the runs to MPI ranks (under mpirun; needs a build with `--features mpi`).
+        #[arg(long)]
+        mpi: bool,
+    },
     /// Run the physics verification suite; prints a table, exit 1 on any failure.
     Validate {
         /// The short version of every check (what `cargo test` runs).
@@ -122,6 +140,8 @@ enum CliError {
     Run(#[from] RunError),
     #[error(transparent)]
     Case(#[from] CaseError),
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
     #[error("{0}")]
     Usage(String),
     #[error("{0}")]
@@ -132,6 +152,7 @@ impl CliError {
     fn exit_code(&self) -> i32 {
         match self {
             CliError::Run(e) => e.exit_code(),
+            CliError::Sweep(e) => e.exit_code(),
             CliError::Case(_) | CliError::Usage(_) => 2,
             CliError::Failure(_) => 1,
         }
@@ -191,7 +212,7 @@ fn set_threads(threads: Option<usize>) -> Result<(), CliError> {
     Ok(())
 }
 
-fn install_interrupt_handler() {
+pub(crate) fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| {
         simulation::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed);
     });
@@ -272,6 +293,13 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
                 "unknown preset '{name}'; `diefill presets` lists the built-in cases"
             ))),
         },
+        Command::Sweep {
+            file,
+            out,
+            jobs,
+            threads,
+            mpi,
+        } => sweep::command(&file, out, jobs, threads, mpi),
         Command::Validate { quick } => {
             let checks = crate::validation::run_suite(quick);
             print!("{}", validate_table(&checks));

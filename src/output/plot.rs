@@ -970,11 +970,13 @@ pub fn write_comparison_plots(
     Ok(written)
 }
 
-/// One run of a sweep: the series it belongs to (e.g. "air", "vacuum")
-/// and its summary.json.
+/// One run of a sweep: the series it belongs to in the plots against the
+/// shoe speed (e.g. "air", "vacuum"), the series in the plot against the
+/// powder's dimensionless group (default: the same), and its summary.json.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRun {
     pub series: String,
+    pub group_series: Option<String>,
     pub summary: Value,
 }
 
@@ -1021,7 +1023,18 @@ pub fn write_sweep_plots(
     let mut written = vec![];
     let speed = |s: &Value| Some(s["shoe_speed_m_s"].as_f64().unwrap_or(0.0));
 
-    let g = grouped(runs, |s| scalar_or_first(&s["beverloo_group"]), "m_star");
+    let by_group: Vec<SweepRun> = runs
+        .iter()
+        .map(|r| SweepRun {
+            series: r.group_series.clone().unwrap_or_else(|| r.series.clone()),
+            ..r.clone()
+        })
+        .collect();
+    let g = grouped(
+        &by_group,
+        |s| scalar_or_first(&s["beverloo_group"]),
+        "m_star",
+    );
     if !g.is_empty() {
         let mut c = Chart::new(
             "Dimensionless discharge rate",
@@ -1037,6 +1050,13 @@ pub fn write_sweep_plots(
         written.push(c.save(out, "m_star_vs_group")?);
     }
 
+    // Against the shoe speed only when the runs have more than one.
+    let mut speeds: Vec<f64> = runs.iter().filter_map(|r| speed(&r.summary)).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    if speeds.len() < 2 {
+        return Ok(written);
+    }
     let g = grouped(runs, speed, "mean_mass_flow_kg_s");
     if !g.is_empty() {
         let mut c = Chart::new(
@@ -1251,6 +1271,7 @@ mod tests {
                 let delta = f64::min(1.0, (vc / v).powf(1.2));
                 runs.push(SweepRun {
                     series: series.into(),
+                    group_series: None,
                     summary: json!({
                         "shoe_speed_m_s": v, "fill_ratio": delta,
                         "mean_mass_flow_kg_s": 1e-4 * delta,

@@ -20,7 +20,7 @@ pub const INLINE_TEXT_LIMIT: usize = 200_000;
 /// Snapshots shown on the page (evenly spaced over the run).
 pub const SNAPSHOTS_SHOWN: usize = 12;
 
-const CSS: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:0 auto;max-width:1200px;padding:0 1.2em 3em;color:#222;background:#fff}\
+pub(crate) const CSS: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',sans-serif;margin:0 auto;max-width:1200px;padding:0 1.2em 3em;color:#222;background:#fff}\
 h1{font-size:1.5em;margin:1em 0 .2em}h2{font-size:1.2em;border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:1.8em}\
 .meta{color:#555;font-size:.9em}nav a{margin-right:1em}\
 table{border-collapse:collapse;font-size:.9em}td,th{border:1px solid #ddd;padding:.25em .6em;text-align:left;vertical-align:top}\
@@ -48,7 +48,7 @@ pub fn html(s: &str) -> String {
 }
 
 /// A relative link target: path segments percent-encoded where needed.
-fn href(rel: &str) -> String {
+pub(crate) fn href(rel: &str) -> String {
     let mut o = String::new();
     for b in rel.bytes() {
         if b.is_ascii_alphanumeric() || b"-_.~/".contains(&b) {
@@ -62,7 +62,7 @@ fn href(rel: &str) -> String {
 
 /// A summary value as text: numbers with 6 significant digits, arrays as
 /// lists, objects as `key: value` lines.
-fn value_text(v: &Value) -> String {
+pub(crate) fn value_text(v: &Value) -> String {
     match v {
         Value::Null => "–".into(),
         Value::Bool(b) => b.to_string(),
@@ -81,7 +81,7 @@ fn value_text(v: &Value) -> String {
     }
 }
 
-fn number(f: f64) -> String {
+pub(crate) fn number(f: f64) -> String {
     if f == 0.0 {
         "0".into()
     } else if (1e-3..1e6).contains(&f.abs()) {

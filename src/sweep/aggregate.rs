@@ -1,0 +1,536 @@
+//! The aggregate of a sweep, written at its root from the runs' summary.json
+//! files:
+//!
+//! - `results.csv`, `results.json`: one row per run — its parameters,
+//!   replicate, seed, status and summary keys (objects flattened as
+//!   `key.sub`; lists in the JSON only);
+//! - `groups.csv` (and `groups` in results.json): per point, the number of
+//!   finished replicates and the mean and sample standard deviation of every
+//!   numeric key;
+//! - `critical_velocity.csv` (and `critical_velocity` in results.json): when
+//!   `shoe.velocity` is varied, the fit δ = (v_c/v_s)^α (physics.md
+//!   Eq. 3.26–3.27) per group of runs that differ only in the shoe speed and
+//!   the replicate;
+//! - `timings.csv`: wall time, throughput and bed reuse — the only
+//!   machine-dependent figures, kept out of the files above so that those
+//!   are bitwise the same however the sweep was run;
+//! - `plots/`: the sweep plots (M* vs (η*)^(−2/5)(d_p*)^(3/5), M̄ and δ vs
+//!   v_s with the fitted curves) and the die mass of every run on one chart;
+//! - `report.html`.
+
+use super::plan::{PlannedRun, Sweep};
+use super::state::{parameters_json, run_dir, toml_to_json};
+use super::{SweepError, io};
+use crate::analysis::critical_velocity::{CriticalVelocityFit, fit_summaries};
+use crate::output::atomic::write_atomic;
+use crate::output::plot::{SweepRun, write_comparison_plots, write_sweep_plots};
+use serde_json::{Map, Value, json};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Summary keys that depend on the machine or on scheduling, not on the
+/// physics: written to timings.csv only.
+pub const MACHINE_KEYS: [&str; 3] = ["wall_time_s", "particle_steps_per_s", "settle_reused"];
+
+/// The shoe-speed parameter that triggers the critical-velocity fit.
+pub const SHOE_SPEED: &str = "shoe.velocity";
+
+/// Most runs drawn together on the die-mass chart.
+pub const DIE_MASS_CHART_RUNS: usize = 16;
+
+/// A run with what it produced.
+#[derive(Debug, Clone)]
+pub struct RunResult<'a> {
+    pub run: &'a PlannedRun,
+    /// summary.json without the machine keys (None: not finished).
+    pub summary: Option<Map<String, Value>>,
+    pub timings: Map<String, Value>,
+}
+
+/// A critical-velocity fit of one group.
+#[derive(Debug, Clone)]
+pub struct GroupFit {
+    pub label: String,
+    pub parameters: Map<String, Value>,
+    pub fit: Result<CriticalVelocityFit, String>,
+}
+
+/// What was aggregated.
+#[derive(Debug)]
+pub struct Aggregate<'a> {
+    pub results: Vec<RunResult<'a>>,
+    pub fits: Vec<GroupFit>,
+    pub files: Vec<PathBuf>,
+}
+
+/// Read every planned run's summary.json.
+pub fn collect<'a>(sweep: &'a Sweep, out: &Path) -> Result<Vec<RunResult<'a>>, SweepError> {
+    let mut v = vec![];
+    for r in &sweep.runs {
+        let p = run_dir(out, &r.name).join("summary.json");
+        let (summary, timings) = if p.exists() {
+            let text = io(&p, std::fs::read_to_string(&p))?;
+            let mut s: Map<String, Value> = serde_json::from_str(&text)
+                .map_err(|e| SweepError::Failed(format!("{}: not a summary: {e}", p.display())))?;
+            let mut t = Map::new();
+            for k in MACHINE_KEYS {
+                if let Some(x) = s.remove(k) {
+                    t.insert(k.to_string(), x);
+                }
+            }
+            (Some(s), t)
+        } else {
+            (None, Map::new())
+        };
+        v.push(RunResult {
+            run: r,
+            summary,
+            timings,
+        });
+    }
+    Ok(v)
+}
+
+/// `key` → value for every scalar in a summary, objects flattened with dots.
+fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, Value)>) {
+    match v {
+        Value::Object(o) => {
+            for (k, x) in o {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, x, out);
+            }
+        }
+        Value::Array(_) => {}
+        other => out.push((prefix.to_string(), other.clone())),
+    }
+}
+
+fn flat(summary: &Map<String, Value>) -> Vec<(String, Value)> {
+    let mut v = vec![];
+    flatten("", &Value::Object(summary.clone()), &mut v);
+    v
+}
+
+/// A CSV field: numbers in full precision (round trip), text quoted when
+/// it has to be.
+fn csv_field(v: &Value) -> String {
+    match v {
+        Value::Null => String::new(),
+        Value::Number(n) => match n.as_f64() {
+            Some(f) if n.is_f64() => format!("{f:e}"),
+            _ => n.to_string(),
+        },
+        Value::String(s) => csv_text(s),
+        Value::Bool(b) => b.to_string(),
+        other => csv_text(&other.to_string()),
+    }
+}
+
+fn csv_text(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Keys present in any of the flattened summaries, sorted.
+fn all_keys<'a>(rows: impl Iterator<Item = &'a Vec<(String, Value)>>) -> Vec<String> {
+    let mut keys: Vec<String> = rows
+        .flat_map(|r| r.iter().map(|(k, _)| k.clone()))
+        .collect();
+    keys.sort();
+    keys.dedup();
+    keys
+}
+
+/// A label of a run's parameters, leaving out those `skip` says.
+pub fn label(sweep: &Sweep, run: &PlannedRun, skip: impl Fn(&str) -> bool) -> String {
+    let parts: Vec<String> = run
+        .assignments(sweep)
+        .into_iter()
+        .filter(|(p, _)| !skip(p))
+        .map(|(p, v)| format!("{p} = {}", super::path::value_label(v)))
+        .collect();
+    if parts.is_empty() {
+        sweep.name.clone()
+    } else {
+        parts.join(", ")
+    }
+}
+
+fn status(r: &RunResult) -> &'static str {
+    if r.summary.is_some() {
+        "finished"
+    } else {
+        "not finished"
+    }
+}
+
+/// Write the aggregate files, plots and report into `out`.
+pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepError> {
+    let results = collect(sweep, out)?;
+    let mut files = vec![];
+    let put = |name: &str, text: &str, files: &mut Vec<PathBuf>| -> Result<(), SweepError> {
+        let p = out.join(name);
+        io(&p, write_atomic(&p, text.as_bytes()))?;
+        files.push(p);
+        Ok(())
+    };
+
+    // results.csv
+    let flats: Vec<Vec<(String, Value)>> = results
+        .iter()
+        .map(|r| r.summary.as_ref().map(flat).unwrap_or_default())
+        .collect();
+    let keys = all_keys(flats.iter());
+    let mut csv = String::from("run,point,replicate,seed,status");
+    for p in &sweep.parameters {
+        let _ = write!(csv, ",{}", csv_text(p));
+    }
+    for k in &keys {
+        let _ = write!(csv, ",{}", csv_text(k));
+    }
+    csv.push('\n');
+    for (r, f) in results.iter().zip(&flats) {
+        let _ = write!(
+            csv,
+            "{},{},{},{},{}",
+            csv_text(&r.run.name),
+            csv_text(&r.run.point),
+            r.run.replicate,
+            r.run.seed,
+            status(r)
+        );
+        for v in &r.run.values {
+            let _ = write!(
+                csv,
+                ",{}",
+                v.as_ref()
+                    .map(|v| csv_field(&toml_to_json(v)))
+                    .unwrap_or_default()
+            );
+        }
+        for k in &keys {
+            let v = f.iter().find(|(q, _)| q == k).map(|(_, v)| v);
+            let _ = write!(csv, ",{}", v.map(csv_field).unwrap_or_default());
+        }
+        csv.push('\n');
+    }
+    put("results.csv", &csv, &mut files)?;
+
+    // Per point: mean and standard deviation over the finished replicates.
+    let mut points: Vec<(String, Vec<usize>)> = vec![];
+    for (i, r) in results.iter().enumerate() {
+        match points.iter_mut().find(|(p, _)| *p == r.run.point) {
+            Some((_, v)) => v.push(i),
+            None => points.push((r.run.point.clone(), vec![i])),
+        }
+    }
+    let numeric: Vec<&String> = keys
+        .iter()
+        .filter(|k| {
+            flats
+                .iter()
+                .flatten()
+                .any(|(q, v)| q == *k && v.is_number())
+        })
+        .collect();
+    let mut groups_json = vec![];
+    let mut gcsv = String::from("point,finished");
+    for p in &sweep.parameters {
+        let _ = write!(gcsv, ",{}", csv_text(p));
+    }
+    for k in &numeric {
+        let _ = write!(gcsv, ",{k}_mean,{k}_std");
+    }
+    gcsv.push('\n');
+    for (point, members) in &points {
+        let first = results[members[0]].run;
+        let done: Vec<usize> = members
+            .iter()
+            .copied()
+            .filter(|&i| results[i].summary.is_some())
+            .collect();
+        let _ = write!(gcsv, "{},{}", csv_text(point), done.len());
+        for v in &first.values {
+            let _ = write!(
+                gcsv,
+                ",{}",
+                v.as_ref()
+                    .map(|v| csv_field(&toml_to_json(v)))
+                    .unwrap_or_default()
+            );
+        }
+        let mut mean = Map::new();
+        let mut std = Map::new();
+        for k in &numeric {
+            let xs: Vec<f64> = done
+                .iter()
+                .filter_map(|&i| {
+                    flats[i]
+                        .iter()
+                        .find(|(q, _)| q == *k)
+                        .and_then(|(_, v)| v.as_f64())
+                })
+                .collect();
+            let (m, s) = mean_std(&xs);
+            let _ = write!(
+                gcsv,
+                ",{},{}",
+                m.map(|x| format!("{x:e}")).unwrap_or_default(),
+                s.map(|x| format!("{x:e}")).unwrap_or_default()
+            );
+            if let Some(m) = m {
+                mean.insert((*k).clone(), json!(m));
+            }
+            if let Some(s) = s {
+                std.insert((*k).clone(), json!(s));
+            }
+        }
+        gcsv.push('\n');
+        groups_json.push(json!({
+            "point": point,
+            "parameters": parameters_json(sweep, first),
+            "runs": members.len(),
+            "finished": done.len(),
+            "mean": mean,
+            "std": std,
+        }));
+    }
+    put("groups.csv", &gcsv, &mut files)?;
+
+    // Critical velocity per group of runs that differ only in v_s.
+    let fits = fit_groups(sweep, &results);
+    if sweep.parameters.iter().any(|p| p == SHOE_SPEED) {
+        let mut c = String::from(
+            "group,v_c_m_s,v_c_stderr_m_s,alpha,alpha_stderr,r_squared,points,runs,error\n",
+        );
+        for f in &fits {
+            match &f.fit {
+                Ok(x) => {
+                    let o = |v: Option<f64>| v.map(|x| format!("{x:e}")).unwrap_or_default();
+                    let _ = writeln!(
+                        c,
+                        "{},{:e},{},{:e},{},{:e},{},{},",
+                        csv_text(&f.label),
+                        x.v_c,
+                        o(x.v_c_stderr),
+                        x.alpha,
+                        o(x.alpha_stderr),
+                        x.r_squared,
+                        x.points,
+                        x.runs
+                    );
+                }
+                Err(e) => {
+                    let _ = writeln!(c, "{},,,,,,,,{}", csv_text(&f.label), csv_text(e));
+                }
+            }
+        }
+        put("critical_velocity.csv", &c, &mut files)?;
+    }
+
+    // results.json
+    let runs_json: Vec<Value> = results
+        .iter()
+        .map(|r| {
+            json!({
+                "run": r.run.name,
+                "point": r.run.point,
+                "replicate": r.run.replicate,
+                "seed": r.run.seed,
+                "status": status(r),
+                "parameters": parameters_json(sweep, r.run),
+                "case_hash": r.run.case_hash,
+                "summary": r.summary.clone().map(Value::Object).unwrap_or(Value::Null),
+            })
+        })
+        .collect();
+    let fits_json: Vec<Value> = fits
+        .iter()
+        .map(|f| {
+            let mut o = Map::new();
+            o.insert("group".into(), json!(f.label));
+            o.insert("parameters".into(), Value::Object(f.parameters.clone()));
+            match &f.fit {
+                Ok(x) => {
+                    o.insert("fit".into(), Value::Object(x.to_json()));
+                }
+                Err(e) => {
+                    o.insert("error".into(), json!(e));
+                }
+            }
+            Value::Object(o)
+        })
+        .collect();
+    let doc = json!({
+        "sweep": sweep.name,
+        "base": sweep.base,
+        "base_hash": sweep.base_hash,
+        "parameters": sweep.parameters,
+        "replicates": sweep.replicates,
+        "runs": runs_json,
+        "groups": groups_json,
+        "critical_velocity": fits_json,
+    });
+    put(
+        "results.json",
+        &(serde_json::to_string_pretty(&doc).expect("JSON serialises") + "\n"),
+        &mut files,
+    )?;
+
+    // timings.csv
+    let mut t = String::from("run,wall_time_s,particle_steps_per_s,settle_reused\n");
+    for r in &results {
+        let g = |k: &str| r.timings.get(k).map(csv_field).unwrap_or_default();
+        let _ = writeln!(
+            t,
+            "{},{},{},{}",
+            csv_text(&r.run.name),
+            g("wall_time_s"),
+            g("particle_steps_per_s"),
+            g("settle_reused")
+        );
+    }
+    put("timings.csv", &t, &mut files)?;
+
+    // Plots.
+    let plots = out.join("plots");
+    io(&plots, std::fs::create_dir_all(&plots))?;
+    let sweep_runs: Vec<SweepRun> = results
+        .iter()
+        .filter_map(|r| {
+            let s = r.summary.as_ref()?;
+            Some(SweepRun {
+                series: label(sweep, r.run, |p| p == SHOE_SPEED),
+                group_series: Some(label(sweep, r.run, |p| {
+                    p == SHOE_SPEED || p.starts_with("powder")
+                })),
+                summary: Value::Object(s.clone()),
+            })
+        })
+        .collect();
+    let ok_fits: Vec<(String, CriticalVelocityFit)> = fits
+        .iter()
+        .filter_map(|f| f.fit.as_ref().ok().map(|x| (f.label.clone(), *x)))
+        .collect();
+    files.extend(write_sweep_plots(&plots, &sweep_runs, &ok_fits)?);
+    let finished: Vec<(String, PathBuf)> = results
+        .iter()
+        .filter(|r| r.summary.is_some())
+        .map(|r| (r.run.name.clone(), run_dir(out, &r.run.name)))
+        .collect();
+    if !finished.is_empty() && finished.len() <= DIE_MASS_CHART_RUNS {
+        files.extend(write_comparison_plots(&plots, &finished)?);
+    }
+
+    let agg = Aggregate {
+        results,
+        fits,
+        files,
+    };
+    let page = super::report::html_page(sweep, out, &agg);
+    let p = out.join("report.html");
+    io(&p, write_atomic(&p, page.as_bytes()))?;
+    Ok(agg)
+}
+
+/// Mean and sample standard deviation (n − 1); None where undefined.
+pub fn mean_std(xs: &[f64]) -> (Option<f64>, Option<f64>) {
+    if xs.is_empty() {
+        return (None, None);
+    }
+    let n = xs.len() as f64;
+    let m = xs.iter().sum::<f64>() / n;
+    if xs.len() < 2 {
+        return (Some(m), None);
+    }
+    let v = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
+    (Some(m), Some(v.sqrt()))
+}
+
+/// The v_c fit of every group of runs that differ only in the shoe speed
+/// and the replicate (empty when the shoe speed is not varied).
+pub fn fit_groups(sweep: &Sweep, results: &[RunResult]) -> Vec<GroupFit> {
+    let Some(k) = sweep.parameters.iter().position(|p| p == SHOE_SPEED) else {
+        return vec![];
+    };
+    let mut groups: Vec<(Vec<Option<toml::Value>>, Vec<usize>)> = vec![];
+    for (i, r) in results.iter().enumerate() {
+        let mut key = r.run.values.clone();
+        key[k] = None;
+        match groups.iter_mut().find(|(g, _)| *g == key) {
+            Some((_, v)) => v.push(i),
+            None => groups.push((key, vec![i])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(_, members)| {
+            let first = results[members[0]].run;
+            let summaries: Vec<Value> = members
+                .iter()
+                .filter_map(|&i| results[i].summary.clone().map(Value::Object))
+                .collect();
+            let mut parameters = parameters_json(sweep, first);
+            parameters.remove(SHOE_SPEED);
+            GroupFit {
+                label: label(sweep, first, |p| p == SHOE_SPEED),
+                parameters,
+                fit: fit_summaries(&summaries).map_err(|e| e.to_string()),
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_and_sample_standard_deviation() {
+        let (m, s) = mean_std(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(m, Some(2.5));
+        // Σ(x − 2.5)² = 5, /(n − 1) = 5/3.
+        assert!((s.unwrap() - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert_eq!(mean_std(&[2.0]), (Some(2.0), None));
+        assert_eq!(mean_std(&[]), (None, None));
+    }
+
+    #[test]
+    fn csv_fields_round_trip_and_quote() {
+        assert_eq!(csv_field(&json!(0.1)), "1e-1");
+        assert_eq!(
+            csv_field(&json!(0.1)).parse::<f64>().unwrap().to_bits(),
+            0.1f64.to_bits()
+        );
+        assert_eq!(csv_field(&json!(12)), "12");
+        assert_eq!(csv_field(&json!("a,b")), "\"a,b\"");
+        assert_eq!(csv_field(&json!(true)), "true");
+    }
+
+    #[test]
+    fn summaries_flatten_objects_and_drop_lists() {
+        let s: Map<String, Value> = serde_json::from_value(json!({
+            "m_star": 0.5,
+            "air_sensitivity_index": {"mcc": 0.1, "steel": 0.2},
+            "concentration_columns": [1.0, 2.0],
+        }))
+        .unwrap();
+        let f = flat(&s);
+        let keys: Vec<&str> = f.iter().map(|(k, _)| k.as_str()).collect();
+        assert_eq!(
+            keys,
+            [
+                "air_sensitivity_index.mcc",
+                "air_sensitivity_index.steel",
+                "m_star"
+            ]
+        );
+    }
+}

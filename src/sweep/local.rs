@@ -1,0 +1,297 @@
+//! Running a sweep's pending runs on this machine, `jobs` at a time.
+//!
+//! Each job has its own rayon thread pool, so that `jobs × threads` stays
+//! within the cores (by default threads = cores / jobs, at least one). Runs
+//! start longest expected first (particles × time steps), so the sweep does
+//! not end waiting for one long run started last. Runs that share a
+//! settled bed (equal bed keys) deposit it once: the first to start settles
+//! and writes the bed to the shared directory; the others of its key wait
+//! until the bed is there (other runs go ahead meanwhile).
+//!
+//! The same [`Scheduler`] and [`execute`] serve the MPI farm.
+
+use super::SweepError;
+use super::plan::{PlannedRun, Sweep};
+use super::state::{RunState, beds_dir, run_dir};
+use crate::simulation::{self, INTERRUPTED, RunOptions, RunOutcome};
+use std::collections::HashSet;
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::sync::{Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+/// How to run a sweep locally.
+#[derive(Debug, Clone, Copy)]
+pub struct LocalOptions {
+    /// Runs at once.
+    pub jobs: usize,
+    /// Threads of each run (default: cores / jobs, at least 1).
+    pub threads: Option<usize>,
+}
+
+/// Threads per job: the given count, or the cores split among the jobs.
+pub fn threads_per_job(jobs: usize, threads: Option<usize>) -> usize {
+    threads.unwrap_or_else(|| {
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        (cores / jobs.max(1)).max(1)
+    })
+}
+
+/// How one run ended.
+#[derive(Debug)]
+pub enum Ended {
+    Finished(serde_json::Value),
+    Interrupted,
+    Failed(String),
+}
+
+/// Which pending run goes next. Pending runs are kept longest expected
+/// first; a fresh run whose settled bed is neither in the shared directory
+/// nor being settled by a running job becomes that bed's settler.
+#[derive(Debug)]
+pub struct Scheduler {
+    pending: Vec<usize>,
+    settling: HashSet<String>,
+    beds: PathBuf,
+}
+
+impl Scheduler {
+    /// `todo`: indices into `sweep.runs` of the runs to do.
+    pub fn new(sweep: &Sweep, todo: Vec<usize>, out: &Path) -> Scheduler {
+        let mut pending = todo;
+        // Longest first; ties in plan order (the sort is stable).
+        pending.sort_by(|&a, &b| sweep.runs[b].cost.total_cmp(&sweep.runs[a].cost));
+        Scheduler {
+            pending,
+            settling: HashSet::new(),
+            beds: beds_dir(out),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pending.is_empty()
+    }
+
+    pub fn remaining(&self) -> usize {
+        self.pending.len()
+    }
+
+    /// The next run that can start now, with the bed key it settles (to
+    /// hand back to [`Scheduler::done`]).
+    pub fn next(&mut self, sweep: &Sweep) -> Option<(usize, Option<String>)> {
+        let pos = self
+            .pending
+            .iter()
+            .position(|&i| match &sweep.runs[i].bed_key {
+                None => true,
+                Some(k) => {
+                    !self.settling.contains(k) || self.beds.join(format!("{k}.ckpt")).exists()
+                }
+            })?;
+        let i = self.pending.remove(pos);
+        let key = sweep.runs[i]
+            .bed_key
+            .as_ref()
+            .filter(|k| {
+                !self.settling.contains(*k) && !self.beds.join(format!("{k}.ckpt")).exists()
+            })
+            .cloned();
+        if let Some(k) = &key {
+            self.settling.insert(k.clone());
+        }
+        Some((i, key))
+    }
+
+    /// A run has ended; `settled` is what [`Scheduler::next`] returned with it.
+    pub fn done(&mut self, settled: Option<String>) {
+        if let Some(k) = settled {
+            self.settling.remove(&k);
+        }
+    }
+}
+
+/// Run (or resume) one planned run into its directory on the current
+/// rayon pool. Failures are returned as text for the sweep log.
+pub fn execute(run: &PlannedRun, state: RunState, out: &Path, sweep_file: &Path) -> Ended {
+    let dir = run_dir(out, &run.name);
+    let opts = RunOptions {
+        out: dir.clone(),
+        force: true,
+        progress: false,
+        stop_after_steps: None,
+        bed_cache: Some(beds_dir(out)),
+        bed_cache_off: false,
+        scenario_text: run.scenario_text.clone(),
+    };
+    let label = PathBuf::from(format!("{} [run {}]", sweep_file.display(), run.name));
+    let result = match state {
+        RunState::Resumable => simulation::resume(&dir, &opts),
+        _ => {
+            // A directory left without a manifest (killed while being
+            // created) cannot be replaced by `run --force`: clear it.
+            if dir.exists() && !dir.join("manifest.json").exists() {
+                let _ = std::fs::remove_dir_all(&dir);
+            }
+            simulation::run(&run.case, &label, &opts)
+        }
+    };
+    match result {
+        Ok(RunOutcome::Finished(s)) => Ended::Finished(s),
+        Ok(RunOutcome::Interrupted { .. }) => Ended::Interrupted,
+        Err(e) => Ended::Failed(e.to_string()),
+    }
+}
+
+/// One line for the terminal and `sweep.log`.
+pub fn ended_line(run: &PlannedRun, ended: &Ended, seconds: f64) -> String {
+    match ended {
+        Ended::Finished(s) => {
+            let g = |k: &str| {
+                s.get(k)
+                    .and_then(|v| v.as_f64())
+                    .map(|x| format!("{x:.4e}"))
+                    .unwrap_or_else(|| "–".into())
+            };
+            format!(
+                "finished {} in {seconds:.1} s: M̄ = {} kg/s, M* = {}, δ = {}",
+                run.name,
+                g("mean_mass_flow_kg_s"),
+                g("m_star"),
+                g("fill_ratio")
+            )
+        }
+        Ended::Interrupted => format!(
+            "interrupted {} after {seconds:.1} s (checkpointed)",
+            run.name
+        ),
+        Ended::Failed(e) => format!("FAILED {} after {seconds:.1} s: {e}", run.name),
+    }
+}
+
+/// Append a line to `OUT/sweep.log` and print it on stderr.
+pub fn log_line(out: &Path, line: &str) {
+    eprintln!("{line}");
+    let stamp = crate::output::manifest::now_rfc3339();
+    if let Ok(mut f) = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(out.join("sweep.log"))
+    {
+        let _ = writeln!(f, "{stamp} {line}");
+    }
+}
+
+/// What a sweep execution did.
+#[derive(Debug, Default)]
+pub struct Tally {
+    pub finished: usize,
+    pub failed: Vec<(String, String)>,
+    pub interrupted: bool,
+}
+
+impl Tally {
+    pub fn record(&mut self, run: &PlannedRun, ended: &Ended) {
+        match ended {
+            Ended::Finished(_) => self.finished += 1,
+            Ended::Interrupted => self.interrupted = true,
+            Ended::Failed(e) => self.failed.push((run.name.clone(), e.clone())),
+        }
+    }
+}
+
+/// Run every run whose state is not `Finished`, `opts.jobs` at a time.
+pub fn run_pending(
+    sweep: &Sweep,
+    states: &[RunState],
+    out: &Path,
+    opts: LocalOptions,
+) -> Result<Tally, SweepError> {
+    let todo: Vec<usize> = (0..sweep.runs.len())
+        .filter(|&i| states[i] != RunState::Finished)
+        .collect();
+    let total = todo.len();
+    if total == 0 {
+        return Ok(Tally::default());
+    }
+    let jobs = opts.jobs.clamp(1, total);
+    let threads = threads_per_job(jobs, opts.threads);
+    log_line(
+        out,
+        &format!(
+            "sweep {}: {} runs, {} to do ({} finished), {jobs} at a time with {threads} thread{} each",
+            sweep.name,
+            sweep.runs.len(),
+            total,
+            sweep.runs.len() - total,
+            if threads == 1 { "" } else { "s" }
+        ),
+    );
+    let sched = Mutex::new(Scheduler::new(sweep, todo, out));
+    let wake = Condvar::new();
+    let tally = Mutex::new(Tally::default());
+    let started = Mutex::new(0usize);
+    let pools: Vec<rayon::ThreadPool> = (0..jobs)
+        .map(|_| rayon::ThreadPoolBuilder::new().num_threads(threads).build())
+        .collect::<Result<_, _>>()
+        .map_err(|e| SweepError::Failed(format!("cannot start {threads} threads: {e}")))?;
+    std::thread::scope(|scope| {
+        for pool in &pools {
+            scope.spawn(|| {
+                loop {
+                    let (i, key) = {
+                        let mut s = sched.lock().unwrap();
+                        loop {
+                            if INTERRUPTED.load(Ordering::Relaxed) || s.is_empty() {
+                                return;
+                            }
+                            if let Some(next) = s.next(sweep) {
+                                break next;
+                            }
+                            s = wake.wait_timeout(s, Duration::from_millis(200)).unwrap().0;
+                        }
+                    };
+                    let run = &sweep.runs[i];
+                    let k = {
+                        let mut n = started.lock().unwrap();
+                        *n += 1;
+                        *n
+                    };
+                    log_line(
+                        out,
+                        &format!(
+                            "[{k}/{total}] {} {}{}",
+                            if states[i] == RunState::Resumable {
+                                "resuming"
+                            } else {
+                                "starting"
+                            },
+                            run.name,
+                            if key.is_some() {
+                                " (settles the shared bed)"
+                            } else {
+                                ""
+                            }
+                        ),
+                    );
+                    let t0 = Instant::now();
+                    let ended = pool.install(|| execute(run, states[i], out, &sweep.file));
+                    log_line(
+                        out,
+                        &format!(
+                            "[{k}/{total}] {}",
+                            ended_line(run, &ended, t0.elapsed().as_secs_f64())
+                        ),
+                    );
+                    tally.lock().unwrap().record(run, &ended);
+                    sched.lock().unwrap().done(key);
+                    wake.notify_all();
+                }
+            });
+        }
+    });
+    Ok(tally.into_inner().unwrap())
+}

@@ -1,0 +1,267 @@
+//! A sweep farmed to MPI ranks (`mpirun -np K diefill sweep SWEEP.toml --mpi`).
+//!
+//! Every rank expands the same sweep file (the expansion is deterministic).
+//! Rank 0 checks the sweep directory, then hands out runs dynamically,
+//! longest expected first, with the same [`Scheduler`] as a local sweep
+//! (runs sharing a settled bed wait for the one that settles it); it also
+//! runs cases itself on a second thread, so no rank is only a dispatcher.
+//! Each run writes its own run directory; when every rank has stopped,
+//! rank 0 writes the aggregate.
+//!
+//! The ranks must see the sweep directory at the same path (a shared
+//! filesystem). Only rank 0's main thread calls MPI (threading level
+//! "funneled").
+//!
+//! Messages are `u64` arrays with one tag: a worker sends
+//! `[run, outcome]` when it is ready for work (`run` = `u64::MAX` on its
+//! first request); rank 0 answers `[run, state]`, or `[u64::MAX, 0]` to
+//! stop.
+
+use super::local::{self, Ended, Scheduler, Tally, ended_line, execute, log_line};
+use super::plan::Sweep;
+use super::state::{self, RunState};
+use super::{SweepError, SweepOutcome};
+use mpi::traits::*;
+use std::path::Path;
+use std::sync::atomic::Ordering;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+const TAG: i32 = 7;
+const NONE: u64 = u64::MAX;
+
+fn state_code(s: RunState) -> u64 {
+    match s {
+        RunState::Finished => 0,
+        RunState::Resumable => 1,
+        RunState::Fresh => 2,
+    }
+}
+
+fn code_state(c: u64) -> RunState {
+    match c {
+        0 => RunState::Finished,
+        1 => RunState::Resumable,
+        _ => RunState::Fresh,
+    }
+}
+
+fn ended_code(e: &Ended) -> u64 {
+    match e {
+        Ended::Finished(_) => 0,
+        Ended::Interrupted => 1,
+        Ended::Failed(_) => 2,
+    }
+}
+
+/// Threads per rank: given, or this node's cores over the ranks on it
+/// (Open MPI's `OMPI_COMM_WORLD_LOCAL_SIZE`, MPICH's `MPI_LOCALNRANKS`).
+fn rank_threads(threads: Option<usize>) -> usize {
+    let local = ["OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS"]
+        .iter()
+        .find_map(|k| std::env::var(k).ok()?.parse::<usize>().ok())
+        .unwrap_or(1);
+    local::threads_per_job(local, threads)
+}
+
+fn run_one(sweep: &Sweep, out: &Path, i: usize, st: RunState, pool: &rayon::ThreadPool) -> Ended {
+    let run = &sweep.runs[i];
+    log_line(
+        out,
+        &format!(
+            "rank {}: {} {}",
+            rank_label(),
+            if st == RunState::Resumable {
+                "resuming"
+            } else {
+                "starting"
+            },
+            run.name
+        ),
+    );
+    let t0 = Instant::now();
+    let ended = pool.install(|| execute(run, st, out, &sweep.file));
+    log_line(
+        out,
+        &format!(
+            "rank {}: {}",
+            rank_label(),
+            ended_line(run, &ended, t0.elapsed().as_secs_f64())
+        ),
+    );
+    ended
+}
+
+fn rank_label() -> String {
+    std::env::var("OMPI_COMM_WORLD_RANK")
+        .or_else(|_| std::env::var("PMI_RANK"))
+        .unwrap_or_else(|_| "?".into())
+}
+
+/// Run the sweep on all ranks; rank 0 returns the outcome, the others None.
+pub fn run(
+    sweep: &Sweep,
+    out: &Path,
+    threads: Option<usize>,
+) -> Result<Option<SweepOutcome>, SweepError> {
+    let (universe, _level) = mpi::initialize_with_threading(mpi::Threading::Funneled)
+        .ok_or_else(|| SweepError::Failed("MPI could not be initialised".into()))?;
+    let world = universe.world();
+    let threads = rank_threads(threads);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SweepError::Failed(format!("cannot start {threads} threads: {e}")))?;
+    if world.rank() != 0 {
+        let root = world.process_at_rank(0);
+        let mut report = [NONE, 0];
+        loop {
+            root.send_with_tag(&report[..], TAG);
+            let (msg, _) = root.receive_vec_with_tag::<u64>(TAG);
+            if msg[0] == NONE {
+                return Ok(None);
+            }
+            let i = msg[0] as usize;
+            let ended = run_one(sweep, out, i, code_state(msg[1]), &pool);
+            report = [i as u64, ended_code(&ended)];
+        }
+    }
+
+    // Rank 0: check the directory; on an error, stop every worker first.
+    let size = world.size() as usize;
+    let stop_all = |world: &mpi::topology::SimpleCommunicator| {
+        let mut stopped = 1;
+        while stopped < size {
+            let (_msg, st) = world.any_process().receive_vec_with_tag::<u64>(TAG);
+            world
+                .process_at_rank(st.source_rank())
+                .send_with_tag(&[NONE, 0][..], TAG);
+            stopped += 1;
+        }
+    };
+    let states = match state::prepare(sweep, out) {
+        Ok(s) => s,
+        Err(e) => {
+            stop_all(&world);
+            return Err(e);
+        }
+    };
+    let todo: Vec<usize> = (0..sweep.runs.len())
+        .filter(|&i| states[i] != RunState::Finished)
+        .collect();
+    log_line(
+        out,
+        &format!(
+            "sweep {}: {} runs, {} to do, on {size} MPI rank{} with {threads} thread{} each",
+            sweep.name,
+            sweep.runs.len(),
+            todo.len(),
+            if size == 1 { "" } else { "s" },
+            if threads == 1 { "" } else { "s" }
+        ),
+    );
+    let mut sched = Scheduler::new(sweep, todo, out);
+    let mut tally = Tally::default();
+    let mut keys: Vec<Option<String>> = vec![None; sweep.runs.len()];
+
+    // Rank 0's own worker thread.
+    let (to_local, local_rx) = mpsc::channel::<Option<(usize, RunState)>>();
+    let (local_tx, from_local) = mpsc::channel::<(usize, Ended)>();
+    std::thread::scope(|scope| {
+        let pool = &pool;
+        scope.spawn(move || {
+            while let Ok(Some((i, st))) = local_rx.recv() {
+                let ended = run_one(sweep, out, i, st, pool);
+                if local_tx.send((i, ended)).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut idle_remote: Vec<i32> = vec![];
+        let mut local_idle = true;
+        let mut local_stopped = false;
+        let mut remote_stopped = 0usize;
+        let finish = |i: usize,
+                      ended: &Ended,
+                      tally: &mut Tally,
+                      sched: &mut Scheduler,
+                      keys: &mut Vec<Option<String>>| {
+            tally.record(&sweep.runs[i], ended);
+            sched.done(keys[i].take());
+        };
+        loop {
+            while let Some(status) = world.any_process().immediate_probe_with_tag(TAG) {
+                let (msg, _) = world
+                    .process_at_rank(status.source_rank())
+                    .receive_vec_with_tag::<u64>(TAG);
+                if msg[0] != NONE {
+                    let ended = match msg[1] {
+                        0 => Ended::Finished(serde_json::Value::Null),
+                        1 => Ended::Interrupted,
+                        _ => Ended::Failed("see sweep.log and the run's log.txt".into()),
+                    };
+                    finish(msg[0] as usize, &ended, &mut tally, &mut sched, &mut keys);
+                }
+                idle_remote.push(status.source_rank());
+            }
+            while let Ok((i, ended)) = from_local.try_recv() {
+                finish(i, &ended, &mut tally, &mut sched, &mut keys);
+                local_idle = true;
+            }
+            let stopping = crate::simulation::INTERRUPTED.load(Ordering::Relaxed);
+            // Hand out work, or stop idle workers once nothing is left.
+            let mut still_idle = vec![];
+            for r in idle_remote.drain(..) {
+                let next = if stopping { None } else { sched.next(sweep) };
+                match next {
+                    Some((i, key)) => {
+                        keys[i] = key;
+                        world
+                            .process_at_rank(r)
+                            .send_with_tag(&[i as u64, state_code(states[i])][..], TAG);
+                    }
+                    None if stopping || sched.is_empty() => {
+                        world.process_at_rank(r).send_with_tag(&[NONE, 0][..], TAG);
+                        remote_stopped += 1;
+                    }
+                    None => still_idle.push(r),
+                }
+            }
+            idle_remote = still_idle;
+            if local_idle && !local_stopped {
+                let next = if stopping { None } else { sched.next(sweep) };
+                match next {
+                    Some((i, key)) => {
+                        keys[i] = key;
+                        local_idle = false;
+                        let _ = to_local.send(Some((i, states[i])));
+                    }
+                    None if stopping || sched.is_empty() => {
+                        let _ = to_local.send(None);
+                        local_stopped = true;
+                    }
+                    None => {}
+                }
+            }
+            if local_stopped && remote_stopped + 1 == size {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    });
+    log_line(
+        out,
+        &format!(
+            "sweep {}: {} finished, {} failed{}",
+            sweep.name,
+            tally.finished,
+            tally.failed.len(),
+            if tally.interrupted {
+                ", interrupted"
+            } else {
+                ""
+            }
+        ),
+    );
+    super::outcome(sweep, out, tally).map(Some)
+}

@@ -1,0 +1,537 @@
+//! The sweep file and its expansion into runs.
+//!
+//! A sweep file names a base case and the fields to vary:
+//!
+//! ```toml
+//! name = "shoe-velocity"          # optional; default: the file's stem
+//! base = "moving-2d-case2-340um-vacuum"   # preset name, or a case file (relative to this file)
+//! replicates = 2                  # runs per point, with seeds seed, seed + 1, ...
+//!
+//! [[axes]]                        # combined as a Cartesian product, first axis outermost
+//! path = "shoe.velocity"
+//! values = [0.05, 0.1, 0.2]
+//!
+//! [[axes]]
+//! path = "air.enabled"
+//! values = [false, true]
+//!
+//! [[points]]                      # optional listed points (each × the product of the axes)
+//! "powder[0].diameter" = 1.3e-4
+//! "powder[0].density" = 1500.0
+//! ```
+//!
+//! Every run's case is built and validated here, before anything runs, so
+//! an unknown path, a value of the wrong type or out of range, or an index
+//! past the end of a list is rejected with the sweep file and the run named.
+
+use super::SweepError;
+use super::path::{FieldPath, value_label};
+use crate::case::Case;
+use crate::dem::timestep::case_rayleigh_step;
+use crate::presets;
+use crate::scenario;
+use crate::simulation::{bed_key, hash_text};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    name: Option<String>,
+    base: String,
+    #[serde(default = "one")]
+    replicates: u32,
+    #[serde(default)]
+    axes: Vec<RawAxis>,
+    #[serde(default)]
+    points: Vec<toml::Table>,
+}
+
+fn one() -> u32 {
+    1
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAxis {
+    path: String,
+    values: Vec<toml::Value>,
+}
+
+/// Largest number of replicates of one point.
+pub const MAX_REPLICATES: u32 = 1000;
+/// Largest number of runs in one sweep.
+pub const MAX_RUNS: usize = 100_000;
+
+/// A sweep, expanded: one [`PlannedRun`] per point and replicate.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    pub file: PathBuf,
+    pub name: String,
+    /// The sweep file's text (copied into the sweep directory).
+    pub text: String,
+    /// Where the base case came from (`preset:NAME` or its path).
+    pub base: String,
+    /// Hash of the base case with every default written out.
+    pub base_hash: String,
+    /// The varied fields, in order: the listed points' keys, then the axes.
+    pub parameters: Vec<String>,
+    pub replicates: u32,
+    pub runs: Vec<PlannedRun>,
+}
+
+/// One run of a sweep.
+#[derive(Debug, Clone)]
+pub struct PlannedRun {
+    /// Directory name, from the parameters (and the replicate).
+    pub name: String,
+    /// The point's name (the run name without the replicate).
+    pub point: String,
+    /// Value of each of [`Sweep::parameters`] (None: the base value).
+    pub values: Vec<Option<toml::Value>>,
+    pub replicate: u32,
+    pub seed: u64,
+    pub case: Case,
+    pub scenario_text: Option<String>,
+    /// Hash of the resolved case (what `case.toml` of the run holds).
+    pub case_hash: String,
+    /// Key of the settled bed (runs with equal keys share one), if the
+    /// case settles.
+    pub bed_key: Option<String>,
+    /// Expected cost: particles × time steps (the longest run first).
+    pub cost: f64,
+}
+
+impl PlannedRun {
+    /// `path = value` pairs of the parameters this run sets.
+    pub fn assignments<'a>(&'a self, sweep: &'a Sweep) -> Vec<(&'a str, &'a toml::Value)> {
+        sweep
+            .parameters
+            .iter()
+            .zip(&self.values)
+            .filter_map(|(p, v)| v.as_ref().map(|v| (p.as_str(), v)))
+            .collect()
+    }
+}
+
+/// A path in a run name: brackets dropped (`powder[0].d` → `powder0.d`).
+fn name_part(s: &str) -> String {
+    s.chars()
+        .filter_map(|c| match c {
+            '[' | ']' => None,
+            c if c.is_ascii_alphanumeric() || "._+-".contains(c) => Some(c),
+            _ => Some('_'),
+        })
+        .collect()
+}
+
+/// Read and expand a sweep file.
+pub fn load(file: &Path) -> Result<Sweep, SweepError> {
+    let text = std::fs::read_to_string(file).map_err(|source| SweepError::Io {
+        path: file.to_path_buf(),
+        source,
+    })?;
+    parse(&text, file)
+}
+
+/// Expand sweep text; `file` names it in messages and anchors a relative
+/// `base` path.
+pub fn parse(text: &str, file: &Path) -> Result<Sweep, SweepError> {
+    let invalid = |field: &str, what: String| SweepError::Invalid {
+        file: file.to_path_buf(),
+        field: field.to_string(),
+        what,
+    };
+    let raw: RawSweep = toml::from_str(text).map_err(|e| SweepError::Syntax {
+        file: file.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    if raw.replicates == 0 || raw.replicates > MAX_REPLICATES {
+        return Err(invalid(
+            "replicates",
+            format!("must be 1 to {MAX_REPLICATES}, not {}", raw.replicates),
+        ));
+    }
+
+    // The base case, with every default written out.
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let base_path = dir.join(&raw.base);
+    let (base_text, base_label) = if base_path.is_file() {
+        let t = std::fs::read_to_string(&base_path).map_err(|source| SweepError::Io {
+            path: base_path.clone(),
+            source,
+        })?;
+        (t, base_path.display().to_string())
+    } else if let Some(p) = presets::find(&raw.base) {
+        (p.text, format!("preset:{}", p.name))
+    } else {
+        return Err(invalid(
+            "base",
+            format!(
+                "'{}' is neither a case file (looked for {}) nor a built-in case (`diefill presets` lists them)",
+                raw.base,
+                base_path.display()
+            ),
+        ));
+    };
+    let loaded = scenario::parse_any(&base_text, Path::new(&base_label))
+        .map_err(|e| invalid("base", e.to_string()))?;
+    let resolved = match &loaded.scenario {
+        Some(s) => scenario::scenario_to_toml(s),
+        None => loaded.case.to_toml(),
+    };
+    let base_doc = toml::Value::Table(
+        toml::from_str::<toml::Table>(&resolved).expect("a resolved case is valid TOML"),
+    );
+
+    // Axes and listed points.
+    let mut parameters: Vec<String> = vec![];
+    let mut paths: Vec<FieldPath> = vec![];
+    let add_parameter = |parameters: &mut Vec<String>,
+                         paths: &mut Vec<FieldPath>,
+                         p: &str,
+                         field: &str|
+     -> Result<usize, SweepError> {
+        if let Some(k) = parameters.iter().position(|q| q == p) {
+            return Ok(k);
+        }
+        let fp = FieldPath::parse(p).map_err(|e| invalid(field, e.to_string()))?;
+        if fp.text == "seed" && raw.replicates > 1 {
+            return Err(invalid(
+                field,
+                "'seed' cannot be varied together with replicates > 1 (replicates set the seeds)"
+                    .into(),
+            ));
+        }
+        parameters.push(p.to_string());
+        paths.push(fp);
+        Ok(parameters.len() - 1)
+    };
+    let mut listed: Vec<Vec<(usize, toml::Value)>> = vec![];
+    for (i, pt) in raw.points.iter().enumerate() {
+        let mut row = vec![];
+        for (k, v) in pt {
+            let field = format!("points[{i}].\"{k}\"");
+            row.push((
+                add_parameter(&mut parameters, &mut paths, k, &field)?,
+                v.clone(),
+            ));
+        }
+        listed.push(row);
+    }
+    let mut axes: Vec<(usize, Vec<toml::Value>)> = vec![];
+    for (i, a) in raw.axes.iter().enumerate() {
+        let field = format!("axes[{i}].path");
+        if parameters.contains(&a.path) {
+            return Err(invalid(
+                &field,
+                format!(
+                    "'{}' is varied twice (in another axis or in the listed points)",
+                    a.path
+                ),
+            ));
+        }
+        if a.values.is_empty() {
+            return Err(invalid(
+                &format!("axes[{i}].values"),
+                "needs at least one value".into(),
+            ));
+        }
+        axes.push((
+            add_parameter(&mut parameters, &mut paths, &a.path, &field)?,
+            a.values.clone(),
+        ));
+    }
+    if listed.is_empty() {
+        listed.push(vec![]);
+    }
+
+    // Cartesian product: listed points × axes, first axis outermost.
+    let mut combos: Vec<Vec<(usize, toml::Value)>> = listed;
+    for (k, values) in &axes {
+        let mut next = Vec::with_capacity(combos.len() * values.len());
+        for c in &combos {
+            for v in values {
+                let mut c = c.clone();
+                c.push((*k, v.clone()));
+                next.push(c);
+            }
+        }
+        combos = next;
+    }
+    let total = combos.len() * raw.replicates as usize;
+    if total > MAX_RUNS {
+        return Err(invalid(
+            "axes",
+            format!("{total} runs: at most {MAX_RUNS} in one sweep"),
+        ));
+    }
+
+    let mut runs: Vec<PlannedRun> = vec![];
+    for combo in combos {
+        let mut values: Vec<Option<toml::Value>> = vec![None; parameters.len()];
+        for (k, v) in &combo {
+            values[*k] = Some(v.clone());
+        }
+        let point_name = {
+            let parts: Vec<String> = parameters
+                .iter()
+                .zip(&values)
+                .filter_map(|(p, v)| {
+                    v.as_ref()
+                        .map(|v| format!("{}={}", name_part(p), name_part(&value_label(v))))
+                })
+                .collect();
+            if parts.is_empty() {
+                "base".to_string()
+            } else {
+                parts.join("_")
+            }
+        };
+        let mut doc = base_doc.clone();
+        for (k, v) in &combo {
+            let label = format!("{file}: run {point_name}", file = file.display());
+            paths[*k]
+                .set(&mut doc, v.clone())
+                .map_err(|e| SweepError::Invalid {
+                    file: PathBuf::from(label),
+                    field: parameters[*k].clone(),
+                    what: e.to_string(),
+                })?;
+        }
+        let base_seed = match doc.get("seed") {
+            Some(toml::Value::Integer(s)) if *s >= 0 => *s as u64,
+            Some(other) => {
+                return Err(invalid(
+                    "seed",
+                    format!("run {point_name}: seed must be an integer >= 0, not {other}"),
+                ));
+            }
+            None => 1,
+        };
+        for r in 0..raw.replicates {
+            let name = if raw.replicates > 1 {
+                format!("{point_name}_rep{r}")
+            } else {
+                point_name.clone()
+            };
+            let seed = base_seed + r as u64;
+            let mut d = doc.clone();
+            if let Some(t) = d.as_table_mut() {
+                t.insert("seed".into(), toml::Value::Integer(seed as i64));
+            }
+            let case_text = toml::to_string(&d).expect("a TOML value serialises");
+            let label = PathBuf::from(format!("{} [run {name}]", file.display()));
+            let l = scenario::parse_any(&case_text, &label).map_err(SweepError::Case)?;
+            let resolved = l.case.to_toml();
+            let dt = l.case.time_step_fraction * case_rayleigh_step(&l.case);
+            let steps = if dt > 0.0 && dt.is_finite() {
+                l.case.end_time / dt
+            } else {
+                1.0
+            };
+            let gas = if l.case.gas.as_ref().is_some_and(|g| g.enabled) {
+                1.2
+            } else {
+                1.0
+            };
+            runs.push(PlannedRun {
+                point: point_name.clone(),
+                values: values.clone(),
+                replicate: r,
+                seed,
+                scenario_text: l.scenario.as_ref().map(scenario::scenario_to_toml),
+                case_hash: hash_text(&resolved),
+                bed_key: l.case.settle.is_some().then(|| bed_key(&l.case)),
+                cost: l.case.particles.len() as f64 * steps * gas,
+                case: l.case,
+                name,
+            });
+        }
+    }
+    for (i, a) in runs.iter().enumerate() {
+        if let Some(b) = runs[..i].iter().find(|b| b.name == a.name) {
+            return Err(invalid(
+                "points",
+                format!(
+                    "two runs have the same name '{}' ({:?} and {:?}): the points repeat",
+                    a.name, b.values, a.values
+                ),
+            ));
+        }
+    }
+    let name = raw.name.unwrap_or_else(|| {
+        file.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "sweep".into())
+    });
+    Ok(Sweep {
+        file: file.to_path_buf(),
+        name,
+        text: text.to_string(),
+        base: base_label,
+        base_hash: hash_text(&resolved),
+        parameters,
+        replicates: raw.replicates,
+        runs,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tiny 2-D stationary fill (about 30 discs of 1 mm).
+    pub(crate) const TINY: &str = r#"
+scenario = "tiny"
+dimension = "2d"
+end_time = 0.01
+seed = 7
+[die]
+width = 3.0e-3
+depth = 2.0e-3
+[shoe]
+width = 5.0e-3
+bed_height = 3.0e-3
+velocity = 0.1
+[[powder]]
+name = "mcc"
+diameter = 1.0e-3
+density = 1500.0
+[settle]
+max_time = 0.05
+"#;
+
+    fn sweep(extra: &str) -> Result<Sweep, SweepError> {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("tiny.toml"), TINY).unwrap();
+        let f = dir.path().join("s.toml");
+        let text = format!("base = \"tiny.toml\"\n{extra}");
+        std::fs::write(&f, &text).unwrap();
+        parse(&text, &f)
+    }
+
+    #[test]
+    fn cartesian_product_first_axis_outermost() {
+        let s = sweep(
+            "[[axes]]\npath = \"shoe.velocity\"\nvalues = [0.05, 0.2]\n\
+             [[axes]]\npath = \"air.enabled\"\nvalues = [false, true]\n",
+        )
+        .unwrap();
+        let names: Vec<&str> = s.runs.iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "shoe.velocity=0.05_air.enabled=false",
+                "shoe.velocity=0.05_air.enabled=true",
+                "shoe.velocity=0.2_air.enabled=false",
+                "shoe.velocity=0.2_air.enabled=true",
+            ]
+        );
+        assert_eq!(s.parameters, ["shoe.velocity", "air.enabled"]);
+        // The values reach the case: the shoe walls move at v_s, the gas is on.
+        let moving = |r: &PlannedRun| {
+            r.case
+                .walls
+                .iter()
+                .map(|w| w.velocity.x.abs())
+                .fold(0.0, f64::max)
+        };
+        assert_eq!(moving(&s.runs[0]), 0.05);
+        assert_eq!(moving(&s.runs[2]), 0.2);
+        assert!(s.runs[0].case.gas.as_ref().is_none_or(|g| !g.enabled));
+        assert!(s.runs[1].case.gas.as_ref().is_some_and(|g| g.enabled));
+        // Air does not change the bed: both share one settled bed.
+        assert_eq!(s.runs[0].bed_key, s.runs[1].bed_key);
+        assert_ne!(s.runs[0].case_hash, s.runs[1].case_hash);
+    }
+
+    #[test]
+    fn listed_points_times_axes() {
+        let s = sweep(
+            "[[points]]\n\"powder[0].diameter\" = 1.0e-3\n\"powder[0].density\" = 1500.0\n\
+             [[points]]\n\"powder[0].diameter\" = 0.9e-3\n\"powder[0].density\" = 3000.0\n\
+             [[axes]]\npath = \"air.enabled\"\nvalues = [false, true]\n",
+        )
+        .unwrap();
+        assert_eq!(s.runs.len(), 4);
+        assert_eq!(
+            s.parameters,
+            ["powder[0].density", "powder[0].diameter", "air.enabled"]
+        );
+        assert_eq!(
+            s.runs[2].name,
+            "powder0.density=3000_powder0.diameter=0.0009_air.enabled=false"
+        );
+        let r = &s.runs[3];
+        assert!(r.case.particles.iter().all(|p| p.radius == 0.45e-3));
+        assert_eq!(r.case.materials[0].density, 3000.0);
+    }
+
+    #[test]
+    fn replicates_get_consecutive_seeds_and_other_beds() {
+        let s = sweep("replicates = 3\n").unwrap();
+        let seeds: Vec<u64> = s.runs.iter().map(|r| r.seed).collect();
+        assert_eq!(seeds, [7, 8, 9]);
+        assert_eq!(
+            s.runs.iter().map(|r| r.case.seed).collect::<Vec<_>>(),
+            [7, 8, 9]
+        );
+        assert_eq!(s.runs[1].name, "base_rep1");
+        assert_ne!(s.runs[0].bed_key, s.runs[1].bed_key);
+        assert_ne!(s.runs[0].case.particles, s.runs[1].case.particles);
+    }
+
+    fn err(extra: &str) -> String {
+        sweep(extra).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn rejects_unknown_paths_and_bad_values_before_running() {
+        let e = err("[[axes]]\npath = \"shoe.velocty\"\nvalues = [0.1]\n");
+        assert!(
+            e.contains("s.toml") && e.contains("velocty") && e.contains("unknown"),
+            "{e}"
+        );
+        let e = err("[[axes]]\npath = \"powder[1].diameter\"\nvalues = [1e-3]\n");
+        assert!(e.contains("has 1 entries"), "{e}");
+        let e = err("[[axes]]\npath = \"shoe.velocity\"\nvalues = [\"fast\"]\n");
+        assert!(e.contains("s.toml") && e.contains("velocity"), "{e}");
+        let e = err("[[axes]]\npath = \"shoe.velocity\"\nvalues = [-1.0]\n");
+        assert!(e.contains("s.toml") && e.contains("velocity"), "{e}");
+        let e = err("[[axes]]\npath = \"shoe..velocity\"\nvalues = [0.1]\n");
+        assert!(e.contains("axes[0].path"), "{e}");
+        let e = err("[[axes]]\npath = \"shoe.velocity\"\nvalues = []\n");
+        assert!(e.contains("axes[0].values"), "{e}");
+        let e = err("[[axes]]\npath = \"shoe.velocity\"\nvalues = [0.1]\n\
+             [[axes]]\npath = \"shoe.velocity\"\nvalues = [0.2]\n");
+        assert!(e.contains("axes[1].path") && e.contains("twice"), "{e}");
+        let e = err("replicates = 0\n");
+        assert!(e.contains("replicates"), "{e}");
+        let e = err("replicates = 2\n[[axes]]\npath = \"seed\"\nvalues = [1, 2]\n");
+        assert!(e.contains("seed"), "{e}");
+        let e = err("colour = 1\n");
+        assert!(e.contains("s.toml") && e.contains("colour"), "{e}");
+        let e = err("[[axes]]\npath = \"shoe.velocity\"\nvalues = [0.1, 0.1]\n");
+        assert!(e.contains("same name"), "{e}");
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("s.toml");
+        let e = parse("base = \"no-such-case\"\n", &f)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("base") && e.contains("no-such-case"), "{e}");
+    }
+
+    #[test]
+    fn a_preset_base_and_explicit_level_paths() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("s.toml");
+        let s = parse(
+            "base = \"two-sphere-impact-3d\"\n[[axes]]\npath = \"materials[0].friction\"\nvalues = [0.1, 0.5]\n",
+            &f,
+        )
+        .unwrap();
+        assert_eq!(s.base, "preset:two-sphere-impact-3d");
+        assert_eq!(s.runs[1].case.materials[0].friction, 0.5);
+    }
+}
