@@ -9,6 +9,7 @@ use crate::case::{Case, CaseError};
 use crate::presets;
 use crate::scenario;
 use crate::simulation::{self, RunError, RunOptions, RunOutcome};
+use crate::sweep::local::LocalOptions;
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -82,6 +83,15 @@ enum Command {
         /// Farm the runs to MPI ranks (under mpirun; needs a build with `--features mpi`).
         #[arg(long)]
         mpi: bool,
+        /// Run only part K of N of the runs (1-based; for one task of a cluster job array).
+        #[arg(long, value_name = "K/N")]
+        part: Option<String>,
+        /// Run nothing; write the aggregate (results, fits, plots, report) from the runs there.
+        #[arg(long)]
+        aggregate_only: bool,
+        /// Stop every run with a checkpoint after this many steps (for testing resume).
+        #[arg(long, hide = true)]
+        stop_after_steps: Option<u64>,
     },
     /// Run the physics verification suite; prints a table, exit 1 on any failure.
     Validate {
@@ -299,7 +309,21 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             jobs,
             threads,
             mpi,
-        } => sweep::command(&file, out, jobs, threads, mpi),
+            part,
+            aggregate_only,
+            stop_after_steps,
+        } => sweep::command(
+            &file,
+            out,
+            LocalOptions {
+                jobs,
+                threads,
+                stop_after_steps,
+                part: sweep::parse_part(part.as_deref())?,
+            },
+            mpi,
+            aggregate_only,
+        ),
         Command::Validate { quick } => {
             let checks = crate::validation::run_suite(quick);
             print!("{}", validate_table(&checks));

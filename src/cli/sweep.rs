@@ -8,24 +8,38 @@ use std::path::{Path, PathBuf};
 pub fn command(
     file: &Path,
     out: Option<PathBuf>,
-    jobs: usize,
-    threads: Option<usize>,
+    opts: LocalOptions,
     mpi: bool,
+    aggregate_only: bool,
 ) -> Result<i32, CliError> {
-    if jobs == 0 {
+    if opts.jobs == 0 {
         return Err(CliError::Usage("--jobs: must be at least 1".into()));
     }
-    if threads == Some(0) {
+    if opts.threads == Some(0) {
         return Err(CliError::Usage("--threads: must be at least 1".into()));
     }
     let plan = sweep::load(file)?;
     let out = out.unwrap_or_else(|| PathBuf::from("sweeps").join(&plan.name));
+    if aggregate_only {
+        let outcome = sweep::aggregate_only(&plan, &out)?;
+        return Ok(print(&outcome, &out));
+    }
     install_interrupt_handler();
     if mpi {
-        return mpi_command(&plan, &out, threads);
+        return mpi_command(&plan, &out, opts.threads);
     }
-    let outcome = sweep::run_local(&plan, &out, LocalOptions { jobs, threads })?;
-    Ok(print(&outcome, &out))
+    let outcome = sweep::run_local(&plan, &out, opts)?;
+    let code = print(&outcome, &out);
+    if opts.part.is_some() {
+        // One task of a job array: its own runs decide.
+        let t = &outcome.tally;
+        return Ok(if t.failed.is_empty() && !t.interrupted {
+            0
+        } else {
+            1
+        });
+    }
+    Ok(code)
 }
 
 #[cfg(feature = "mpi")]
@@ -44,6 +58,27 @@ fn mpi_command(_: &sweep::Sweep, _: &Path, _: Option<usize>) -> Result<i32, CliE
          or run the sweep here with --jobs N"
             .into(),
     ))
+}
+
+/// `--part K/N` → (K, N) with 1 ≤ K ≤ N.
+pub fn parse_part(text: Option<&str>) -> Result<Option<(usize, usize)>, CliError> {
+    let Some(t) = text else {
+        return Ok(None);
+    };
+    let bad = || {
+        CliError::Usage(format!(
+            "--part: '{t}' must be K/N with 1 <= K <= N, e.g. --part 3/10 (with Slurm: --part $((SLURM_ARRAY_TASK_ID + 1))/$SLURM_ARRAY_TASK_COUNT)"
+        ))
+    };
+    let (k, n) = t.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if k == 0 || n == 0 || k > n {
+        return Err(bad());
+    }
+    Ok(Some((k, n)))
 }
 
 /// Print the outcome; the exit code: 0 when every run has results.

@@ -51,7 +51,7 @@ pub fn html(s: &str) -> String {
 pub(crate) fn href(rel: &str) -> String {
     let mut o = String::new();
     for b in rel.bytes() {
-        if b.is_ascii_alphanumeric() || b"-_.~/".contains(&b) {
+        if b.is_ascii_alphanumeric() || b"-_.~/=+".contains(&b) {
             o.push(b as char);
         } else {
             let _ = write!(o, "%{b:02X}");

@@ -29,6 +29,12 @@ pub struct LocalOptions {
     pub jobs: usize,
     /// Threads of each run (default: cores / jobs, at least 1).
     pub threads: Option<usize>,
+    /// Stop every run (with a checkpoint, as if interrupted) after this
+    /// many steps of its current stage — for testing resume.
+    pub stop_after_steps: Option<u64>,
+    /// Only part `k` of `n` (1-based): the runs at plan positions
+    /// i ≡ k − 1 (mod n), for one task of a cluster job array.
+    pub part: Option<(usize, usize)>,
 }
 
 /// Threads per job: the given count, or the cores split among the jobs.
@@ -116,13 +122,19 @@ impl Scheduler {
 
 /// Run (or resume) one planned run into its directory on the current
 /// rayon pool. Failures are returned as text for the sweep log.
-pub fn execute(run: &PlannedRun, state: RunState, out: &Path, sweep_file: &Path) -> Ended {
+pub fn execute(
+    run: &PlannedRun,
+    state: RunState,
+    out: &Path,
+    sweep_file: &Path,
+    stop_after_steps: Option<u64>,
+) -> Ended {
     let dir = run_dir(out, &run.name);
     let opts = RunOptions {
         out: dir.clone(),
         force: true,
         progress: false,
-        stop_after_steps: None,
+        stop_after_steps,
         bed_cache: Some(beds_dir(out)),
         bed_cache_off: false,
         scenario_text: run.scenario_text.clone(),
@@ -212,9 +224,18 @@ pub fn run_pending(
 ) -> Result<Tally, SweepError> {
     let todo: Vec<usize> = (0..sweep.runs.len())
         .filter(|&i| states[i] != RunState::Finished)
+        .filter(|&i| opts.part.is_none_or(|(k, n)| i % n == k - 1))
         .collect();
     let total = todo.len();
     if total == 0 {
+        log_line(
+            out,
+            &format!(
+                "sweep {}: {} runs, 0 to do (all finished); the aggregate is written anew",
+                sweep.name,
+                sweep.runs.len()
+            ),
+        );
         return Ok(Tally::default());
     }
     let jobs = opts.jobs.clamp(1, total);
@@ -278,7 +299,9 @@ pub fn run_pending(
                         ),
                     );
                     let t0 = Instant::now();
-                    let ended = pool.install(|| execute(run, states[i], out, &sweep.file));
+                    let ended = pool.install(|| {
+                        execute(run, states[i], out, &sweep.file, opts.stop_after_steps)
+                    });
                     log_line(
                         out,
                         &format!(

@@ -105,6 +105,13 @@ pub fn run_local(
     outcome(sweep, out, tally)
 }
 
+/// Only (re)write the aggregate from the runs that are there (after a
+/// cluster job array, or run directories gathered from several machines).
+pub fn aggregate_only(sweep: &Sweep, out: &std::path::Path) -> Result<SweepOutcome, SweepError> {
+    state::prepare(sweep, out)?;
+    outcome(sweep, out, local::Tally::default())
+}
+
 /// Write the aggregate and say how the sweep stands.
 pub fn outcome(
     sweep: &Sweep,

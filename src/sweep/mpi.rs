@@ -80,7 +80,7 @@ fn run_one(sweep: &Sweep, out: &Path, i: usize, st: RunState, pool: &rayon::Thre
         ),
     );
     let t0 = Instant::now();
-    let ended = pool.install(|| execute(run, st, out, &sweep.file));
+    let ended = pool.install(|| execute(run, st, out, &sweep.file, None));
     log_line(
         out,
         &format!(
