@@ -1,10 +1,9 @@
-//! Built-in cases, written out as explicit-level TOML so that a user can
-//! print one (`diefill preset NAME`), edit it and run it.
-//!
-//! The default case is a small 2-D settling heap: slightly polydisperse
-//! discs released as a loose column in the middle of a box pile up into a
-//! heap on the floor. It exercises every contact law path except adhesion
-//! and finishes in about a minute on two cores.
+//! Built-in cases, written out as TOML so that a user can print one
+//! (`diefill preset NAME`), edit it and run it: two explicit-level
+//! demonstrations (a settling heap, a two-sphere impact), the scenario
+//! families A–F, and the default case — a two-run sweep (vacuum and air
+//! from one settled bed) of the stationary-shoe fill
+//! `stationary-2d-260um-die5mm`.
 
 use std::fmt::Write;
 
@@ -15,10 +14,23 @@ pub struct Preset {
     pub build: fn() -> String,
 }
 
-/// The default case (`diefill run` without a case): a stationary-shoe
-/// die fill in vacuum, 864 discs of 340 µm settling in a 14 mm shoe and
-/// filling a 7 × 7 mm die through a shutter — a few minutes on two cores.
-pub const DEFAULT: &str = "stationary-2d-340um-vacuum";
+/// The default case (`diefill run` without a case) is this two-run sweep:
+/// one stationary-shoe fill of an air-sensitive powder, in vacuum and in
+/// air, from one settled bed.
+pub const DEFAULT_SWEEP: &str = r#"# diefill's default case: a 2-D stationary-shoe die fill of an
+# air-sensitive powder (260 µm, 1500 kg/m³, ζ > 0), in vacuum and in air,
+# both from one settled bed.
+name = "default"
+base = "stationary-2d-260um-die5mm-vacuum"
+
+[[axes]]
+path = "air.enabled"
+values = [false, true]
+"#;
+
+/// One line on the default case, for the terminal.
+pub const DEFAULT_SUMMARY: &str =
+    "about 900 discs of 260 µm settle in a 10 mm shoe and fill a 5 × 5 mm die through a shutter";
 
 /// A built-in case of either level, as text.
 pub struct Entry {
@@ -171,6 +183,11 @@ mod tests {
             let text = (p.build)();
             parse_case(&text, Path::new(p.name)).unwrap_or_else(|e| panic!("{}: {e}", p.name));
         }
-        assert!(find(DEFAULT).is_some());
+        let sweep = crate::sweep::plan::parse(DEFAULT_SWEEP, Path::new("preset:default")).unwrap();
+        assert_eq!(sweep.runs.len(), 2);
+        assert_eq!(
+            sweep.runs[0].bed_key, sweep.runs[1].bed_key,
+            "one settled bed"
+        );
     }
 }

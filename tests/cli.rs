@@ -192,3 +192,60 @@ fn a_case_in_air_runs_and_reports_its_gas() {
     let gfy: f64 = last.split(',').nth(15).unwrap().parse().unwrap();
     assert!(gfy != 0.0, "{last}");
 }
+
+/// The README's first command, `diefill run` without a case — here with
+/// the settling and the filling cut short through `--set`, so that it takes
+/// seconds: the vacuum and the air run of the default case share one
+/// settled bed, the printed summary gives both runs and where the report
+/// is, and the sweep report shows the die mass of both on one chart and
+/// links both runs' own reports. A bad `--set` path is refused (exit 2)
+/// before anything is written.
+#[test]
+fn the_default_case_runs_vacuum_and_air_from_one_bed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("default");
+    let o = diefill()
+        .args([
+            "run",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "end_time=0.01",
+            "--set",
+            "settle.max_time=0.01",
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for run in ["air.enabled=false", "air.enabled=true"] {
+        assert!(stdout.contains(&format!("  {run}: M̄ = ")), "{stdout}");
+        assert!(out.join("runs").join(run).join("summary.json").is_file());
+    }
+    assert!(stdout.contains("report.html"), "{stdout}");
+    assert_eq!(fs::read_dir(out.join(".settled-beds")).unwrap().count(), 1);
+    let report = fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains("plots/die_mass.png"), "die mass chart");
+    assert!(report.contains("runs/air.enabled=true/report.html"));
+    let csv = fs::read_to_string(out.join("plots/die_mass.csv")).unwrap();
+    assert!(csv.contains("air.enabled=false") && csv.contains("air.enabled=true"));
+
+    let bad = tmp.path().join("bad");
+    let o = diefill()
+        .args([
+            "run",
+            "--out",
+            bad.to_str().unwrap(),
+            "--set",
+            "shoe.velocty=1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("velocty"));
+    assert!(!bad.exists());
+}

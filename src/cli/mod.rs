@@ -44,6 +44,9 @@ enum Command {
         /// Always settle the bed afresh and do not share it.
         #[arg(long)]
         no_bed_cache: bool,
+        /// Set a field of the case: PATH=VALUE, e.g. --set shoe.velocity=0.2 (repeatable).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
         /// Stop with a checkpoint after this many steps (for testing resume).
         #[arg(long, hide = true)]
         stop_after_steps: Option<u64>,
@@ -59,11 +62,14 @@ enum Command {
         #[arg(long)]
         explicit: bool,
     },
-    /// Continue an interrupted run from its last checkpoint.
+    /// Continue an interrupted run (or sweep directory) from its last checkpoint(s).
     Resume {
         dir: PathBuf,
         #[arg(long)]
         threads: Option<usize>,
+        /// Runs at once, when DIR is a sweep directory.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
         #[arg(long, hide = true)]
         stop_after_steps: Option<u64>,
     },
@@ -83,6 +89,9 @@ enum Command {
         /// Farm the runs to MPI ranks (under mpirun; needs a build with `--features mpi`).
         #[arg(long)]
         mpi: bool,
+        /// Set a field of the base case: PATH=VALUE (repeatable; the axes are applied after).
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
         /// Run only part K of N of the runs (1-based; for one task of a cluster job array).
         #[arg(long, value_name = "K/N")]
         part: Option<String>,
@@ -174,6 +183,7 @@ impl CliError {
 /// run directories.
 struct LoadedCase {
     case: Case,
+    text: String,
     scenario_text: Option<String>,
     file: PathBuf,
     name: String,
@@ -202,11 +212,32 @@ fn load(spec: &str) -> Result<LoadedCase, CliError> {
     };
     let loaded = scenario::parse_any(&text, &file)?;
     Ok(LoadedCase {
+        text,
         case: loaded.case,
         scenario_text: loaded.scenario.as_ref().map(scenario::scenario_to_toml),
         file,
         name,
     })
+}
+
+/// `PARENT/NAME-<UTC time>`, the default output directory.
+fn stamped_dir(parent: &str, name: &str) -> PathBuf {
+    let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+        .to_string()
+        .replace([':', '-'], "");
+    PathBuf::from(parent).join(format!("{name}-{}", stamp.trim_end_matches('Z')))
+}
+
+/// `--set PATH=VALUE` arguments.
+fn parse_sets(
+    sets: &[String],
+) -> Result<Vec<(crate::sweep::path::FieldPath, toml::Value)>, CliError> {
+    sets.iter()
+        .map(|s| {
+            crate::sweep::path::parse_assignment(s)
+                .map_err(|e| CliError::Usage(format!("--set: {e}")))
+        })
+        .collect()
 }
 
 fn set_threads(threads: Option<usize>) -> Result<(), CliError> {
@@ -238,16 +269,28 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             beds,
             no_bed_cache,
             stop_after_steps,
+            sets,
         } => {
-            let spec = case.unwrap_or_else(|| presets::DEFAULT.to_string());
-            let l = load(&spec)?;
+            let sets = parse_sets(&sets)?;
+            let Some(spec) = case else {
+                if beds.is_some() || no_bed_cache {
+                    return Err(CliError::Usage(
+                        "--beds and --no-bed-cache apply to a case: the default case shares its settled bed in its own directory".into(),
+                    ));
+                }
+                return sweep::default_case(&sets, out, threads, force, stop_after_steps);
+            };
+            let mut l = load(&spec)?;
+            if !sets.is_empty() {
+                let loaded = scenario::parse_any(&l.text, &l.file)?;
+                let text = crate::sweep::path::override_case(&loaded, &sets)
+                    .map_err(|e| CliError::Usage(format!("--set {e}")))?;
+                let loaded = scenario::parse_any(&text, &l.file)?;
+                l.case = loaded.case;
+                l.scenario_text = loaded.scenario.as_ref().map(scenario::scenario_to_toml);
+            }
             set_threads(threads)?;
-            let out = out.unwrap_or_else(|| {
-                let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
-                    .to_string()
-                    .replace([':', '-'], "");
-                PathBuf::from("runs").join(format!("{}-{}", l.name, stamp.trim_end_matches('Z')))
-            });
+            let out = out.unwrap_or_else(|| stamped_dir("runs", &l.name));
             install_interrupt_handler();
             let opts = RunOptions {
                 out: out.clone(),
@@ -264,8 +307,12 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
         Command::Resume {
             dir,
             threads,
+            jobs,
             stop_after_steps,
         } => {
+            if dir.join("sweep.json").exists() {
+                return sweep::resume(&dir, jobs, threads);
+            }
             set_threads(threads)?;
             install_interrupt_handler();
             let opts = RunOptions {
@@ -312,8 +359,10 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             part,
             aggregate_only,
             stop_after_steps,
+            sets,
         } => sweep::command(
             &file,
+            &parse_sets(&sets)?,
             out,
             LocalOptions {
                 jobs,

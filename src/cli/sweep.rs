@@ -1,35 +1,44 @@
 //! `diefill sweep`: expand and check the sweep, run it here (`--jobs`) or
-//! on MPI ranks (`--mpi`), print where the results are.
+//! on MPI ranks (`--mpi`), print where the results are. Also the default
+//! case (`diefill run` without a case), which is a built-in two-run sweep,
+//! and `diefill resume` of a sweep directory.
 
 use super::{CliError, install_interrupt_handler};
+use crate::presets;
+use crate::sweep::path::FieldPath;
 use crate::sweep::{self, SweepOutcome, local::LocalOptions};
 use std::path::{Path, PathBuf};
 
+/// Field overrides from `--set`.
+pub type Sets = [(FieldPath, toml::Value)];
+
 pub fn command(
     file: &Path,
+    sets: &Sets,
     out: Option<PathBuf>,
     opts: LocalOptions,
     mpi: bool,
     aggregate_only: bool,
 ) -> Result<i32, CliError> {
-    if opts.jobs == 0 {
-        return Err(CliError::Usage("--jobs: must be at least 1".into()));
-    }
-    if opts.threads == Some(0) {
-        return Err(CliError::Usage("--threads: must be at least 1".into()));
-    }
-    let plan = sweep::load(file)?;
+    check_counts(&opts)?;
+    let text = std::fs::read_to_string(file).map_err(|source| {
+        CliError::Sweep(sweep::SweepError::Io {
+            path: file.to_path_buf(),
+            source,
+        })
+    })?;
+    let plan = sweep::plan::parse_with(&text, file, sets)?;
     let out = out.unwrap_or_else(|| PathBuf::from("sweeps").join(&plan.name));
     if aggregate_only {
         let outcome = sweep::aggregate_only(&plan, &out)?;
-        return Ok(print(&outcome, &out));
+        return Ok(print(&outcome, &out, None));
     }
     install_interrupt_handler();
     if mpi {
         return mpi_command(&plan, &out, opts.threads);
     }
     let outcome = sweep::run_local(&plan, &out, opts)?;
-    let code = print(&outcome, &out);
+    let code = print(&outcome, &out, None);
     if opts.part.is_some() {
         // One task of a job array: its own runs decide.
         let t = &outcome.tally;
@@ -42,10 +51,79 @@ pub fn command(
     Ok(code)
 }
 
+fn check_counts(opts: &LocalOptions) -> Result<(), CliError> {
+    if opts.jobs == 0 {
+        return Err(CliError::Usage("--jobs: must be at least 1".into()));
+    }
+    if opts.threads == Some(0) {
+        return Err(CliError::Usage("--threads: must be at least 1".into()));
+    }
+    Ok(())
+}
+
+/// Jobs for a sweep whose runs can all go at once: one per core, at most
+/// `runs`.
+fn all_at_once(runs: usize) -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .min(runs)
+        .max(1)
+}
+
+/// The default case: the built-in pair of runs (vacuum and air from one
+/// settled bed), into `out` (default `runs/default-<UTC time>`).
+pub fn default_case(
+    sets: &Sets,
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+    force: bool,
+    stop_after_steps: Option<u64>,
+) -> Result<i32, CliError> {
+    let file = PathBuf::from("preset:default");
+    let plan = sweep::plan::parse_with(presets::DEFAULT_SWEEP, &file, sets)?;
+    let out = out.unwrap_or_else(|| super::stamped_dir("runs", "default"));
+    if force && out.join("sweep.json").exists() {
+        std::fs::remove_dir_all(&out)
+            .map_err(|e| CliError::Failure(format!("{}: cannot replace it: {e}", out.display())))?;
+    }
+    let opts = LocalOptions {
+        jobs: all_at_once(plan.runs.len()),
+        threads,
+        stop_after_steps,
+        part: None,
+    };
+    check_counts(&opts)?;
+    eprintln!(
+        "default case ({}): {} in vacuum and in air from one settled bed, into {}",
+        plan.base,
+        presets::DEFAULT_SUMMARY,
+        out.display()
+    );
+    install_interrupt_handler();
+    let outcome = sweep::run_local(&plan, &out, opts)?;
+    Ok(print(&outcome, &out, Some(opts.jobs)))
+}
+
+/// `diefill resume DIR` of a sweep directory: the stored sweep, run again.
+pub fn resume(dir: &Path, jobs: usize, threads: Option<usize>) -> Result<i32, CliError> {
+    let opts = LocalOptions {
+        jobs,
+        threads,
+        stop_after_steps: None,
+        part: None,
+    };
+    check_counts(&opts)?;
+    let plan = sweep::load(&dir.join("sweep.toml"))?;
+    install_interrupt_handler();
+    let outcome = sweep::run_local(&plan, dir, opts)?;
+    Ok(print(&outcome, dir, Some(jobs)))
+}
+
 #[cfg(feature = "mpi")]
 fn mpi_command(plan: &sweep::Sweep, out: &Path, threads: Option<usize>) -> Result<i32, CliError> {
     match sweep::mpi::run(plan, out, threads)? {
-        Some(outcome) => Ok(print(&outcome, out)),
+        Some(outcome) => Ok(print(&outcome, out, None)),
         None => Ok(0),
     }
 }
@@ -81,8 +159,12 @@ pub fn parse_part(text: Option<&str>) -> Result<Option<(usize, usize)>, CliError
     Ok(Some((k, n)))
 }
 
+/// Largest sweep whose runs are listed one per line.
+const LISTED_RUNS: usize = 12;
+
 /// Print the outcome; the exit code: 0 when every run has results.
-fn print(o: &SweepOutcome, out: &Path) -> i32 {
+/// `resume_jobs`: how to continue, for sweeps resumed by directory.
+fn print(o: &SweepOutcome, out: &Path, resume_jobs: Option<usize>) -> i32 {
     println!(
         "sweep: {} of {} runs have results ({} finished now, {} failed){}",
         o.finished,
@@ -95,6 +177,43 @@ fn print(o: &SweepOutcome, out: &Path) -> i32 {
             ""
         }
     );
+    if o.runs.len() <= LISTED_RUNS {
+        for (name, s) in &o.runs {
+            match s {
+                Some(s) => {
+                    let g = |k: &str| {
+                        s.get(k)
+                            .and_then(|v| v.as_f64())
+                            .map(|x| format!("{x:.4e}"))
+                            .unwrap_or_else(|| "–".into())
+                    };
+                    println!(
+                        "  {name}: M̄ = {} kg/s, T̄ = {} s, M* = {}, δ = {}, regime {}",
+                        g("mean_mass_flow_kg_s"),
+                        g("fill_time_s"),
+                        g("m_star").trim_end_matches("e0"),
+                        g("fill_ratio"),
+                        s.get("regime").and_then(|r| r.as_str()).unwrap_or("–")
+                    );
+                }
+                None => println!("  {name}: no results yet"),
+            }
+        }
+        let flow = |on: &str| {
+            o.runs
+                .iter()
+                .find(|(n, _)| n.contains(on))
+                .and_then(|(_, s)| s.as_ref()?.get("mean_mass_flow_kg_s")?.as_f64())
+        };
+        if o.runs.len() == 2
+            && let (Some(v), Some(a)) = (flow("air.enabled=false"), flow("air.enabled=true"))
+        {
+            println!(
+                "  in air the mean mass flow rate is {:.2} × that in vacuum",
+                a / v
+            );
+        }
+    }
     for (run, e) in &o.tally.failed {
         println!("  failed: {run}: {e}");
     }
@@ -104,9 +223,15 @@ fn print(o: &SweepOutcome, out: &Path) -> i32 {
     println!("  results: {}", out.join("results.csv").display());
     println!("  report:  {}", out.join("report.html").display());
     if o.finished < o.total {
-        println!(
-            "  to continue: rerun the same command (finished runs are kept, interrupted ones resume)"
-        );
+        match resume_jobs {
+            Some(j) => println!(
+                "  to continue: diefill resume {} --jobs {j} (finished runs are kept, interrupted ones resume)",
+                out.display()
+            ),
+            None => println!(
+                "  to continue: rerun the same command (finished runs are kept, interrupted ones resume)"
+            ),
+        }
         1
     } else {
         0

@@ -113,6 +113,21 @@ pub fn all() -> Vec<ScenarioPreset> {
             );
         }
     }
+    // The default case's fill (src/presets.rs): family A scaled to a
+    // 5 mm die, so that vacuum and air both finish in a few minutes.
+    push(
+        "stationary-2d-260um-die5mm".into(),
+        "A stationary shoe with shutter, 2-D, 260 µm, 1500 kg/m³, die 5 mm, shoe 10 mm (the default case)".into(),
+        base(
+            "A stationary shoe",
+            ScenarioDimension::Two,
+            5e-3,
+            5e-3,
+            10e-3,
+            6e-3,
+            vec![mono("mcc", 260e-6, 1500.0)],
+        ),
+    );
     for rho in [400.0, 700.0, 1500.0, 2500.0, 3500.0, 5500.0, 7800.0] {
         let s = base(
             "A stationary shoe",

@@ -91,6 +91,8 @@ pub struct SweepOutcome {
     pub total: usize,
     /// Critical-velocity fits (label, v_c, α) that succeeded.
     pub fits: Vec<(String, f64, f64)>,
+    /// Every run's name and summary (None: no results yet).
+    pub runs: Vec<(String, Option<serde_json::Map<String, serde_json::Value>>)>,
 }
 
 /// Check the directory, run what is pending on this machine and write the
@@ -132,6 +134,11 @@ pub fn outcome(
                     .ok()
                     .map(|x| (f.label.clone(), x.v_c, x.alpha))
             })
+            .collect(),
+        runs: agg
+            .results
+            .iter()
+            .map(|r| (r.run.name.clone(), r.summary.clone()))
             .collect(),
     })
 }

@@ -228,3 +228,67 @@ mod tests {
         assert!(e.to_string().contains("not a table"), "{e}");
     }
 }
+
+/// A `PATH=VALUE` override from the command line: the value is read as a
+/// TOML value (`0.1`, `true`, `"gravity"`, `[0.0, -9.81, 0.0]`), and as a
+/// bare string when it is not one (`mode=suction`).
+pub fn parse_assignment(text: &str) -> Result<(FieldPath, toml::Value), PathError> {
+    let (p, v) = text.split_once('=').ok_or_else(|| PathError::Set {
+        path: text.to_string(),
+        what: "must be PATH=VALUE, e.g. shoe.velocity=0.2".into(),
+    })?;
+    let path = FieldPath::parse(p.trim())?;
+    let v = v.trim();
+    let value = toml::from_str::<toml::Table>(&format!("v = {v}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(v.to_string()));
+    Ok((path, value))
+}
+
+/// The case text with `sets` applied: the case is first written out with
+/// every default (scenario or explicit level), so any field can be set.
+/// The result still has to be parsed (which checks the fields exist and
+/// their values).
+pub fn override_case(
+    loaded: &crate::scenario::Loaded,
+    sets: &[(FieldPath, toml::Value)],
+) -> Result<String, PathError> {
+    let resolved = match &loaded.scenario {
+        Some(s) => crate::scenario::scenario_to_toml(s),
+        None => loaded.case.to_toml(),
+    };
+    let mut doc = toml::Value::Table(
+        toml::from_str::<toml::Table>(&resolved).expect("a resolved case is valid TOML"),
+    );
+    for (p, v) in sets {
+        p.set(&mut doc, v.clone())?;
+    }
+    Ok(toml::to_string(&doc).expect("a TOML value serialises"))
+}
+
+#[cfg(test)]
+mod assignment_tests {
+    use super::*;
+
+    #[test]
+    fn values_are_toml_or_bare_strings() {
+        let (p, v) = parse_assignment("shoe.velocity=0.2").unwrap();
+        assert_eq!(p.text, "shoe.velocity");
+        assert_eq!(v, toml::Value::Float(0.2));
+        assert_eq!(
+            parse_assignment("air.enabled = true").unwrap().1,
+            toml::Value::Boolean(true)
+        );
+        assert_eq!(
+            parse_assignment("filling.mode=suction").unwrap().1,
+            toml::Value::String("suction".into())
+        );
+        assert_eq!(
+            parse_assignment("seed=3").unwrap().1,
+            toml::Value::Integer(3)
+        );
+        assert!(parse_assignment("shoe.velocity").is_err());
+        assert!(parse_assignment("a..b=1").is_err());
+    }
+}

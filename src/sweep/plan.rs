@@ -45,6 +45,8 @@ struct RawSweep {
     axes: Vec<RawAxis>,
     #[serde(default)]
     points: Vec<toml::Table>,
+    #[serde(default)]
+    set: toml::Table,
 }
 
 fn one() -> u32 {
@@ -68,8 +70,15 @@ pub const MAX_RUNS: usize = 100_000;
 pub struct Sweep {
     pub file: PathBuf,
     pub name: String,
-    /// The sweep file's text (copied into the sweep directory).
+    /// The sweep file's text as given.
     pub text: String,
+    /// The sweep as stored in its directory (`sweep.toml`): `--set`
+    /// values merged into `[set]`, and a base case file referred to as
+    /// `base.toml` beside it, so that the directory alone can be resumed.
+    pub stored_text: String,
+    /// The base case file's text, when the base is a file (stored as
+    /// `base.toml`).
+    pub base_file_text: Option<String>,
     /// Where the base case came from (`preset:NAME` or its path).
     pub base: String,
     /// Hash of the base case with every default written out.
@@ -137,6 +146,16 @@ pub fn load(file: &Path) -> Result<Sweep, SweepError> {
 /// Expand sweep text; `file` names it in messages and anchors a relative
 /// `base` path.
 pub fn parse(text: &str, file: &Path) -> Result<Sweep, SweepError> {
+    parse_with(text, file, &[])
+}
+
+/// As [`parse`], with `sets` (`--set PATH=VALUE`) applied to the base case
+/// before the axes.
+pub fn parse_with(
+    text: &str,
+    file: &Path,
+    sets: &[(FieldPath, toml::Value)],
+) -> Result<Sweep, SweepError> {
     let invalid = |field: &str, what: String| SweepError::Invalid {
         file: file.to_path_buf(),
         field: field.to_string(),
@@ -156,14 +175,14 @@ pub fn parse(text: &str, file: &Path) -> Result<Sweep, SweepError> {
     // The base case, with every default written out.
     let dir = file.parent().unwrap_or(Path::new("."));
     let base_path = dir.join(&raw.base);
-    let (base_text, base_label) = if base_path.is_file() {
+    let (base_text, base_label, base_is_file) = if base_path.is_file() {
         let t = std::fs::read_to_string(&base_path).map_err(|source| SweepError::Io {
             path: base_path.clone(),
             source,
         })?;
-        (t, base_path.display().to_string())
+        (t, base_path.display().to_string(), true)
     } else if let Some(p) = presets::find(&raw.base) {
-        (p.text, format!("preset:{}", p.name))
+        (p.text, format!("preset:{}", p.name), false)
     } else {
         return Err(invalid(
             "base",
@@ -180,9 +199,41 @@ pub fn parse(text: &str, file: &Path) -> Result<Sweep, SweepError> {
         Some(s) => scenario::scenario_to_toml(s),
         None => loaded.case.to_toml(),
     };
-    let base_doc = toml::Value::Table(
+    let mut base_doc = toml::Value::Table(
         toml::from_str::<toml::Table>(&resolved).expect("a resolved case is valid TOML"),
     );
+    // Fixed values: the file's [set], then the command line's --set.
+    let mut fixed: Vec<(FieldPath, toml::Value, String)> = vec![];
+    for (k, v) in &raw.set {
+        let field = format!("set.\"{k}\"");
+        let p = FieldPath::parse(k).map_err(|e| invalid(&field, e.to_string()))?;
+        fixed.push((p, v.clone(), field));
+    }
+    for (p, v) in sets {
+        fixed.push((p.clone(), v.clone(), "--set".into()));
+    }
+    for (p, v, field) in &fixed {
+        p.set(&mut base_doc, v.clone())
+            .map_err(|e| invalid(field, e.to_string()))?;
+    }
+    let stored_text = {
+        let mut t: toml::Table = toml::from_str(text).expect("parsed above");
+        if base_is_file {
+            t.insert("base".into(), toml::Value::String("base.toml".into()));
+        }
+        if !sets.is_empty() {
+            let mut set = raw.set.clone();
+            for (p, v) in sets {
+                set.insert(p.text.clone(), v.clone());
+            }
+            t.insert("set".into(), toml::Value::Table(set));
+        }
+        if base_is_file || !sets.is_empty() {
+            toml::to_string(&t).expect("a TOML table serialises")
+        } else {
+            text.to_string()
+        }
+    };
 
     // Axes and listed points.
     let mut parameters: Vec<String> = vec![];
@@ -369,8 +420,10 @@ pub fn parse(text: &str, file: &Path) -> Result<Sweep, SweepError> {
         file: file.to_path_buf(),
         name,
         text: text.to_string(),
+        stored_text,
+        base_file_text: base_is_file.then_some(base_text),
         base: base_label,
-        base_hash: hash_text(&resolved),
+        base_hash: hash_text(&toml::to_string(&base_doc).expect("a TOML value serialises")),
         parameters,
         replicates: raw.replicates,
         runs,

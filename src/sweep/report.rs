@@ -11,6 +11,9 @@ use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// Largest sweep whose runs' animations are shown on its page.
+pub const ANIMATED_RUNS: usize = 4;
+
 /// Result keys shown per run, with their headings.
 const COLUMNS: [(&str, &str); 6] = [
     ("mean_mass_flow_kg_s", "M̄ (kg/s)"),
@@ -74,6 +77,15 @@ fn run_row(sweep: &Sweep, out: &Path, r: &RunResult) -> String {
 /// The page.
 pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
     let finished = agg.results.iter().filter(|r| r.summary.is_some()).count();
+    let gifs: Vec<&str> = if agg.results.len() <= ANIMATED_RUNS {
+        agg.results
+            .iter()
+            .map(|r| r.run.name.as_str())
+            .filter(|n| run_dir(out, n).join("animation.gif").is_file())
+            .collect()
+    } else {
+        vec![]
+    };
     let mut h = String::new();
     let _ = write!(
         h,
@@ -82,7 +94,7 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
          <title>diefill sweep {n}</title>\n<style>{CSS}</style>\n</head>\n<body>\n\
          <h1>diefill sweep <code>{n}</code></h1>\n\
          <p class=\"meta\">base case {b}; {runs} runs ({finished} finished), {reps} replicate{s} per point; parameters: {p}</p>\n\
-         <nav><a href=\"#runs\">Runs</a>{g}{f}<a href=\"#plots\">Plots</a><a href=\"#files\">Files</a><a href=\"#sweep\">Sweep file</a></nav>\n",
+         <nav><a href=\"#runs\">Runs</a>{a}{g}{f}<a href=\"#plots\">Plots</a><a href=\"#files\">Files</a><a href=\"#sweep\">Sweep file</a></nav>\n",
         n = html(&sweep.name),
         b = html(&sweep.base),
         runs = sweep.runs.len(),
@@ -97,6 +109,11 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
                 .map(|p| format!("<code>{}</code>", html(p)))
                 .collect::<Vec<_>>()
                 .join(", ")
+        },
+        a = if gifs.is_empty() {
+            ""
+        } else {
+            "<a href=\"#animations\">Animations</a>"
         },
         g = if sweep.replicates > 1 {
             "<a href=\"#groups\">Replicate means</a>"
@@ -126,6 +143,22 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
         h.push_str(&run_row(sweep, out, r));
     }
     h.push_str("</table>\n");
+
+    // Animations of small sweeps (e.g. vacuum and air side by side).
+    if !gifs.is_empty() {
+        h.push_str("<h2 id=\"animations\">Animations</h2>\n<div class=\"grid plots\">\n");
+        for n in gifs {
+            let rel = format!("runs/{n}/animation.gif");
+            let _ = writeln!(
+                h,
+                "<figure><img class=\"anim\" src=\"{}\" alt=\"animation of {}\"><figcaption><code>{}</code></figcaption></figure>",
+                href(&rel),
+                html(n),
+                html(n)
+            );
+        }
+        h.push_str("</div>\n");
+    }
 
     // Replicate means.
     if sweep.replicates > 1 {

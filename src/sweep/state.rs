@@ -2,7 +2,8 @@
 //! record of the plan (`sweep.json`).
 //!
 //! ```text
-//! OUT/sweep.toml        the sweep file as given
+//! OUT/sweep.toml        the sweep file (with --set values; a base file as base.toml)
+//! OUT/base.toml         the base case, when it is a file
 //! OUT/sweep.json        the expanded plan: runs, parameters, seeds, case hashes
 //! OUT/runs/<name>/      one run directory per run (interface.md)
 //! OUT/.settled-beds/    settled beds shared by runs with the same bed set-up
