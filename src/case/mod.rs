@@ -8,6 +8,7 @@
 //! value.
 
 pub mod raw;
+pub mod reference;
 pub mod validate;
 
 use glam::DVec3;

@@ -102,6 +102,8 @@ enum Command {
         #[arg(long, hide = true)]
         stop_after_steps: Option<u64>,
     },
+    /// Print the case-file reference (every key, unit, default, allowed values) as Markdown.
+    Reference,
     /// Run the physics verification suite; prints a table, exit 1 on any failure.
     Validate {
         /// The short version of every check (what `cargo test` runs).
@@ -373,6 +375,10 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             mpi,
             aggregate_only,
         ),
+        Command::Reference => {
+            print!("{}", crate::case::reference::markdown());
+            Ok(0)
+        }
         Command::Validate { quick } => {
             let checks = crate::validation::run_suite(quick);
             print!("{}", validate_table(&checks));
