@@ -165,15 +165,21 @@ pub fn bed_key(case: &Case) -> String {
     hash_text(&format!("diefill-bed-v{FORMAT_VERSION}\n{}", c.to_toml()))
 }
 
-/// Walls held at their t = 0 positions, none removed (settling).
-fn frozen<V: Vector>(walls: &[Wall<V>]) -> Vec<Wall<V>> {
+/// Walls held at their t = 0 positions, none removed (settling); the
+/// walls listed in `absent` (`[settle] absent_walls`) are not there at all.
+fn frozen<V: Vector>(walls: &[Wall<V>], absent: &[usize]) -> Vec<Wall<V>> {
     walls
         .iter()
-        .map(|w| Wall {
+        .enumerate()
+        .map(|(k, w)| Wall {
             velocity: V::ZERO,
             start_time: 0.0,
             stop_time: 1e30,
-            remove_at: f64::INFINITY,
+            remove_at: if absent.contains(&k) {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            },
             ..*w
         })
         .collect()
@@ -273,7 +279,7 @@ fn start<D: Dim + AnyDim>(
         case.end_time
     ))?;
     let mut obs = ObserverState::default();
-    if case.settle.is_some() {
+    if let Some(settle) = &case.settle {
         let key = bed_key(case);
         let cached = opts
             .bed_cache_dir()
@@ -297,7 +303,7 @@ fn start<D: Dim + AnyDim>(
                 io(&ck, fs::copy(&p, &ck).map(|_| ()))?;
             }
             None => {
-                world.walls = frozen(&world.walls);
+                world.walls = frozen(&world.walls, &settle.absent_walls);
                 obs.stage = Stage::Settling;
                 log.line(&format!("settling the bed (bed key {key})"))?;
             }
@@ -548,7 +554,7 @@ impl<D: Dim + AnyDim> Driver<D> {
         let ckpt_steps = self.steps_for(self.case.output.checkpoint_interval);
         let mut first = true;
         if self.obs.stage == Stage::Settling {
-            let settle = self.case.settle.expect("settling needs [settle]");
+            let settle = self.case.settle.clone().expect("settling needs [settle]");
             let max_steps = self.steps_for(settle.max_time);
             let check = self.steps_for(settle.check_interval);
             let bar = self.progress_bar(opts, max_steps, "settling");
@@ -875,7 +881,7 @@ impl<D: Dim + AnyDim> Driver<D> {
     /// End of settling: colour bands, clock back to zero, the filling
     /// walls, and the settled bed saved for this run and for sharing.
     fn finish_settling(&mut self, speed: f64, capped: bool) -> Result<(), RunError> {
-        let settle = self.case.settle.expect("settling needs [settle]");
+        let settle = self.case.settle.clone().expect("settling needs [settle]");
         let steps = self.world.step;
         let time = self.world.time;
         if capped {

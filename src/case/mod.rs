@@ -90,7 +90,7 @@ pub struct ParticleSpec {
 /// step 2): every wall held at its t = 0 position, none removed, gas off,
 /// until the mean particle speed is at most `rest_speed` or `max_time` of
 /// settling has passed (reported). Then the clock restarts at t = 0.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SettleSpec {
     pub rest_speed: f64,
     pub max_time: f64,
@@ -98,6 +98,11 @@ pub struct SettleSpec {
     pub check_interval: f64,
     /// Horizontal colour bands given to the settled bed (0 = none).
     pub bands: u32,
+    /// Indices into [`Case::walls`] of walls that take no part in
+    /// settling: they appear when filling starts (a wall that changes its
+    /// shape at t = 0 is written as its settling copy, removed at t = 0,
+    /// plus its filling form listed here).
+    pub absent_walls: Vec<usize>,
 }
 
 /// Early stop of the filling stage (scenarios.md step 5): once t ≥

@@ -57,7 +57,7 @@ pub struct RawCase {
 }
 
 /// `[settle]`: deposition to rest before t = 0 (see `SettleSpec`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSettle {
     #[serde(default = "default_rest_speed")]
@@ -68,6 +68,9 @@ pub struct RawSettle {
     pub check_interval: f64,
     #[serde(default)]
     pub bands: u32,
+    /// 0-based indices into `[[walls]]` of walls absent while settling.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub absent_walls: Vec<u64>,
 }
 
 /// `[stop]`: early end of the filling stage (see `StopSpec`).

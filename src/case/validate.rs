@@ -418,7 +418,11 @@ impl Checker<'_> {
             let name = r.species.as_deref().unwrap_or(&r.material);
             p.species = species.iter().position(|s| s == name).unwrap_or(0);
         }
-        let settle = raw.settle.as_ref().map(|r| self.settle(r)).transpose()?;
+        let settle = raw
+            .settle
+            .as_ref()
+            .map(|r| self.settle(r, walls.len()))
+            .transpose()?;
         let stop = raw
             .stop
             .as_ref()
@@ -450,15 +454,31 @@ impl Checker<'_> {
         })
     }
 
-    fn settle(&self, r: &RawSettle) -> Checked<SettleSpec> {
+    fn settle(&self, r: &RawSettle, walls: usize) -> Checked<SettleSpec> {
         let rest_speed = self.positive("settle.rest_speed", r.rest_speed, "m/s")?;
         let max_time = self.positive("settle.max_time", r.max_time, "seconds")?;
         let check_interval = self.positive("settle.check_interval", r.check_interval, "seconds")?;
+        let mut absent_walls = Vec::with_capacity(r.absent_walls.len());
+        for (k, &w) in r.absent_walls.iter().enumerate() {
+            match usize::try_from(w) {
+                Ok(i) if i < walls && !absent_walls.contains(&i) => absent_walls.push(i),
+                _ => {
+                    return Err(self.error(
+                        format!("settle.absent_walls[{k}]"),
+                        Some(w.to_string()),
+                        format!(
+                            "must be a 0-based index of one of the {walls} [[walls]], each listed once"
+                        ),
+                    ));
+                }
+            }
+        }
         Ok(SettleSpec {
             rest_speed,
             max_time,
             check_interval,
             bands: r.bands,
+            absent_walls,
         })
     }
 
@@ -1517,11 +1537,12 @@ impl Case {
                 snapshot_interval: self.output.snapshot_interval,
                 vtk: self.output.vtk,
             },
-            settle: self.settle.map(|s| RawSettle {
+            settle: self.settle.as_ref().map(|s| RawSettle {
                 rest_speed: s.rest_speed,
                 max_time: s.max_time,
                 check_interval: s.check_interval,
                 bands: s.bands,
+                absent_walls: s.absent_walls.iter().map(|&k| k as u64).collect(),
             }),
             stop: self.stop.map(|s| RawStop {
                 not_before: s.not_before,
@@ -1688,6 +1709,10 @@ fn write_toml(raw: &RawCase) -> String {
         w.f64("max_time", st.max_time);
         w.f64("check_interval", st.check_interval);
         w.int("bands", st.bands as u64);
+        if !st.absent_walls.is_empty() {
+            let k: Vec<String> = st.absent_walls.iter().map(u64::to_string).collect();
+            w.line(&format!("absent_walls = [{}]", k.join(", ")));
+        }
     }
     if let Some(st) = &raw.stop {
         w.table("[stop]");
@@ -1994,6 +2019,35 @@ vtk = true
         assert!(case.die.is_some());
         assert_eq!(case.output.checkpoint_interval, 1e-4);
         assert!(case.output.vtk);
+    }
+
+    /// `[settle] absent_walls` takes 0-based wall indices, each once, and
+    /// survives the round trip through the writer.
+    #[test]
+    fn settle_absent_walls_are_indices_of_walls() {
+        let settle = |walls: Vec<u64>| RawSettle {
+            rest_speed: 1e-6,
+            max_time: 1.0,
+            check_interval: 1e-3,
+            bands: 0,
+            absent_walls: walls,
+        };
+        let case = accepts(TWO_SPHERES, |r| r.settle = Some(settle(vec![1])));
+        assert_eq!(case.settle.as_ref().unwrap().absent_walls, vec![1]);
+        let back = parse_case(&case.to_toml(), file()).unwrap();
+        assert_eq!(back.settle, case.settle);
+        rejects(
+            TWO_SPHERES,
+            |r| r.settle = Some(settle(vec![2])),
+            "settle.absent_walls[0]",
+            "one of the 2 [[walls]]",
+        );
+        rejects(
+            TWO_SPHERES,
+            |r| r.settle = Some(settle(vec![0, 0])),
+            "settle.absent_walls[1]",
+            "each listed once",
+        );
     }
 
     // -- numbers must be finite ---------------------------------------------

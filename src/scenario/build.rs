@@ -697,6 +697,7 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
             max_time: s.settle.max_time,
             check_interval: sample,
             bands: s.mixture.bands,
+            absent_walls: vec![],
         }),
         stop: Some(StopSpec {
             not_before,
