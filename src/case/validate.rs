@@ -432,7 +432,8 @@ impl Checker<'_> {
         // The geometric checks last: they are the expensive ones and rely on
         // every individual value being valid.
         self.check_overlaps(&particles, periodic.as_ref())?;
-        self.check_walls(&particles, &walls)?;
+        let absent = settle.as_ref().map_or(&[][..], |s| &s.absent_walls[..]);
+        self.check_walls(&particles, &walls, absent)?;
 
         Ok(Case {
             dimension: self.dimension,
@@ -1043,15 +1044,20 @@ impl Checker<'_> {
 
     /// Reject particles that start behind a plane wall or overlap any wall
     /// present at t = 0 by more than [`START_OVERLAP_TOLERANCE`] × their
-    /// radius.
+    /// radius (a wall `absent` while settling is not there yet).
     ///
     /// This is O(particles × walls); walls are few (tens) in every case we
     /// know of, so a spatial structure would not pay off here.
-    fn check_walls(&self, particles: &[ParticleSpec], walls: &[WallSpec]) -> Checked<()> {
+    fn check_walls(
+        &self,
+        particles: &[ParticleSpec],
+        walls: &[WallSpec],
+        absent: &[usize],
+    ) -> Checked<()> {
         let present: Vec<(usize, &WallSpec)> = walls
             .iter()
             .enumerate()
-            .filter(|(_, w)| w.remove_at > 0.0)
+            .filter(|(k, w)| w.remove_at > 0.0 && !absent.contains(k))
             .collect();
         for (i, p) in particles.iter().enumerate() {
             for &(k, w) in &present {

@@ -24,9 +24,15 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run a case (a TOML file or a preset name); without CASE, the built-in default case.
+    /// Run a case (a TOML file, a preset name or a particles deck of the original program); without CASE, the built-in default case.
     Run {
         case: Option<String>,
+        /// With a particles deck: the gas table (default: `flowdata` beside the deck, if any).
+        #[arg(long, value_name = "FLOWDATA")]
+        gas: Option<PathBuf>,
+        /// With a particles deck: the filling deck that restarts from its saved state.
+        #[arg(long, value_name = "FILLING_DECK")]
+        filling: Option<PathBuf>,
         /// Run directory (default: runs/<case name>-<UTC time>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -48,6 +54,17 @@ enum Command {
     },
     /// Validate a case and print derived quantities; writes nothing.
     Check { case: String },
+    /// Convert the original program's decks into a case file (TOML on stdout).
+    Import {
+        /// The particles deck (set-up, generation, settling, `save`).
+        particles: PathBuf,
+        /// The gas table (default: `flowdata` beside the filling deck, or beside the particles deck).
+        #[arg(long, value_name = "FLOWDATA")]
+        gas: Option<PathBuf>,
+        /// The filling deck (`restart`, `awall`, `gas`, cycles).
+        #[arg(long, value_name = "FILLING_DECK")]
+        filling: Option<PathBuf>,
+    },
     /// List the built-in cases.
     Presets,
     /// Print a built-in case as a complete TOML file.
@@ -122,6 +139,8 @@ enum CliError {
     Run(#[from] RunError),
     #[error(transparent)]
     Case(#[from] CaseError),
+    #[error(transparent)]
+    Import(#[from] crate::import::ImportError),
     #[error("{0}")]
     Usage(String),
     #[error("{0}")]
@@ -132,7 +151,7 @@ impl CliError {
     fn exit_code(&self) -> i32 {
         match self {
             CliError::Run(e) => e.exit_code(),
-            CliError::Case(_) | CliError::Usage(_) => 2,
+            CliError::Case(_) | CliError::Import(_) | CliError::Usage(_) => 2,
             CliError::Failure(_) => 1,
         }
     }
@@ -150,6 +169,45 @@ struct LoadedCase {
 
 /// Load a case file of either level, or a built-in case by name.
 fn load(spec: &str) -> Result<LoadedCase, CliError> {
+    load_with(spec, None, None)
+}
+
+/// [`load`], where a particles deck (see `import::is_deck`) is imported in
+/// memory with its gas table and filling deck.
+fn load_with(
+    spec: &str,
+    gas: Option<PathBuf>,
+    filling: Option<PathBuf>,
+) -> Result<LoadedCase, CliError> {
+    let path = Path::new(spec);
+    if path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        if crate::import::is_deck(path, &text) {
+            let src = crate::import::Sources {
+                particles: path.to_path_buf(),
+                filling,
+                gas,
+            };
+            let text = crate::import::import(&src)?;
+            return Ok(LoadedCase {
+                case: crate::case::parse_case(&text, path)?,
+                scenario_text: None,
+                file: path.to_path_buf(),
+                name: path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "deck".into()),
+            });
+        }
+    }
+    if gas.is_some() || filling.is_some() {
+        return Err(CliError::Usage(format!(
+            "--gas and --filling go with a particles deck of the original program; {spec} is not one"
+        )));
+    }
     let path = Path::new(spec);
     let preset = if path.exists() {
         None
@@ -201,6 +259,8 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
     match cmd {
         Command::Run {
             case,
+            gas,
+            filling,
             out,
             threads,
             force,
@@ -209,7 +269,7 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             stop_after_steps,
         } => {
             let spec = case.unwrap_or_else(|| presets::DEFAULT.to_string());
-            let l = load(&spec)?;
+            let l = load_with(&spec, gas, filling)?;
             set_threads(threads)?;
             let out = out.unwrap_or_else(|| {
                 let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
@@ -249,6 +309,19 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             let l = load(&case)?;
             check::print(&l.case, &l.file)
                 .map_err(|e| CliError::Run(RunError::Setup(e, l.file.clone())))?;
+            Ok(0)
+        }
+        Command::Import {
+            particles,
+            gas,
+            filling,
+        } => {
+            let src = crate::import::Sources {
+                particles,
+                filling,
+                gas,
+            };
+            print!("{}", crate::import::import(&src)?);
             Ok(0)
         }
         Command::Presets => {
