@@ -778,6 +778,11 @@ pub fn write_plots(dir: &Path) -> Result<Vec<PathBuf>, RenderError> {
     let summary = read_summary(dir)?;
     let mut written = vec![];
     let mut save = |c: Chart, name: &str| -> Result<(), RenderError> {
+        // No finite point yet (e.g. nothing has entered the die in a short
+        // run): the plot is left out like any other missing data.
+        if c.data_range(true).is_none() || c.data_range(false).is_none() {
+            return Ok(());
+        }
         written.push(c.save(&out, name)?);
         Ok(())
     };
