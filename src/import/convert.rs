@@ -1434,6 +1434,129 @@ fn grid(g: &FlowData) -> Result<Grid, ImportError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::import::{deck, flowdata};
+
+    /// A small particles deck: a box of four walls, 20 particles of type 1.
+    const SMALL: &str = "start 0.01 0.01 0.001 10 10 10\n2-D\ndia 0.0005 1\nymd 1e9 1\n\
+        prat 0.3 1\ndens 1000 1\nfric 0.3 1\nymd 2e11 3\nprat 0.3 3\ndens 7800 3\n\
+        fric 0.3 3\ngrav 0 -9.81 0\n\
+        dwall fp(0 0 0.0005 0.01 0 0.0005) mat(3)\n\
+        dwall fp(0 0 0.0005 0 0.01 0.0005) mat(3)\n\
+        dwall fp(0.01 0 0.0005 0.01 0.01 0.0005) mat(3)\n\
+        dwall fp(0 0.01 0.0005 0.01 0.01 0.0005) mat(3)\n\
+        agglom cub 1 0 0.01 0 0.01 0 0.001\nrgenerate 20 1 1 7\nfrac 0.4\nanim on 100\n\
+        cyc 1000\nsave S\n";
+
+    fn convert_text(p: &str, f: Option<&str>) -> Result<String, ImportError> {
+        let pd = deck::parse(p, Path::new("p.deck"))?;
+        let fd = f.map(|t| deck::parse(t, Path::new("f.deck"))).transpose()?;
+        let text = convert(&pd, fd.as_ref(), None)?;
+        crate::case::parse_case(&text, Path::new("p.deck"))?;
+        Ok(text)
+    }
+
+    fn case_of(p: &str, f: Option<&str>) -> crate::case::Case {
+        let text = convert_text(p, f).unwrap();
+        crate::case::parse_case(&text, Path::new("p.deck")).unwrap()
+    }
+
+    /// Without a filling deck the particles deck's cycles are the run:
+    /// end_time = 1000 Δt with Δt = 0.4 × Rayleigh step (physics.md §1.5),
+    /// no settling stage; `anim on 100` gives snapshots every 100 Δt.
+    #[test]
+    fn particles_deck_alone_is_the_run() {
+        let c = case_of(SMALL, None);
+        let dt = 0.4 * rayleigh_step(0.00025, 1000.0, 1e9, 0.3);
+        assert!((c.end_time / dt - 1000.0).abs() < 1e-9);
+        assert!((c.output.snapshot_interval / dt - 100.0).abs() < 1e-9);
+        assert!(c.settle.is_none() && c.gas.is_none() && c.die.is_none());
+        assert_eq!(c.particles.len(), 20);
+        assert_eq!(c.walls.len(), 4);
+    }
+
+    /// With a filling deck: settling = the 1000 cycles before `save S`,
+    /// filling = the filling deck's 500; a wall defined after `restart` is
+    /// absent while settling; velocity-only `awall` needs no settling copy.
+    #[test]
+    fn filling_deck_gives_the_filling_stage() {
+        let f = "restart S\nawall 1 vel(0.1 0 0)\n\
+                 dwall fp(0 0.005 0.0005 0.001 0.005 0.0005) mat(3)\ncyc 500\n";
+        let c = case_of(SMALL, Some(f));
+        let dt = 0.4 * rayleigh_step(0.00025, 1000.0, 1e9, 0.3);
+        assert!((c.end_time / dt - 500.0).abs() < 1e-9);
+        let s = c.settle.as_ref().unwrap();
+        assert!((s.max_time / dt - 1000.0).abs() < 1e-9);
+        assert_eq!(s.absent_walls, vec![4]);
+        assert_eq!(c.walls.len(), 5);
+        assert_eq!(c.walls[0].velocity.x, 0.1);
+    }
+
+    /// Conversions the importer refuses, each naming the line.
+    #[test]
+    fn unsupported_decks_are_refused_with_their_line() {
+        let cases: [(String, Option<&str>, &str); 6] = [
+            (SMALL.replace("2-D\n", ""), None, "p.deck:1: `start"),
+            (
+                SMALL.replace("yie", "").replace("grav", "yie 1e6 1\ngrav"),
+                None,
+                "plastic contacts",
+            ),
+            (
+                SMALL.to_string(),
+                Some("restart S\ngas\ncyc 5\n"),
+                "needs the gas table",
+            ),
+            (
+                SMALL.to_string(),
+                Some("restart S\ncyc 5\nawall 1 vel(1 0 0)\n"),
+                "f.deck:3: `awall 1 vel(1 0 0)`: `awall` after the first `cyc`",
+            ),
+            (
+                SMALL.replace(
+                    "dwall fp(0 0 0.0005 0.01 0 0.0005) mat(3)",
+                    "dwall fp(0 0 0.0005 0.01 0 0.0005) vel(0 1 0) mat(3)",
+                ),
+                Some("restart S\ncyc 5\n"),
+                "would move while settling",
+            ),
+            (
+                SMALL.to_string(),
+                Some("restart S\nfrac 0.5\ncyc 5\n"),
+                "f.deck:2: `frac 0.5`: a time-step fraction different",
+            ),
+        ];
+        for (p, f, needle) in cases {
+            let e = convert_text(&p, f).unwrap_err().to_string();
+            assert!(e.contains(needle), "{e:?} lacks {needle:?}");
+        }
+    }
+
+    /// The punch velocity of flowdata must be the punch wall's.
+    #[test]
+    fn punch_velocity_must_match_the_wall() {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/decks/flowdata"),
+        )
+        .unwrap()
+        .replace("Punch velocity (m/s)\t-0.15", "Punch velocity (m/s)\t-0.25");
+        let fd = flowdata::parse(&text, Path::new("flowdata")).unwrap();
+        let p = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/decks/particles.deck"),
+        )
+        .unwrap();
+        let f = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/decks/filling.deck"),
+        )
+        .unwrap();
+        let pd = deck::parse(&p, Path::new("particles.deck")).unwrap();
+        let fdk = deck::parse(&f, Path::new("filling.deck")).unwrap();
+        let e = convert(&pd, Some(&fdk), Some(&fd)).unwrap_err().to_string();
+        assert!(
+            e.starts_with("flowdata:49: `Punch velocity (m/s)\t-0.25`")
+                && e.contains("not straight down at -0.25"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn settling_checks_fall_on_the_last_cycle() {
