@@ -112,6 +112,9 @@ struct Generation {
     text: String,
 }
 
+/// A box's low and high corners.
+type Bounds = ([f64; 3], [f64; 3]);
+
 /// The set-up of the particles deck and what the filling deck changes.
 struct State {
     extents: Option<Set<[f64; 3]>>,
@@ -121,7 +124,7 @@ struct State {
     damp_pw: Option<Set<f64>>,
     grav: Option<Set<[f64; 3]>>,
     frac: Option<Set<f64>>,
-    regions: BTreeMap<u32, Set<([f64; 3], [f64; 3])>>,
+    regions: BTreeMap<u32, Set<Bounds>>,
     generations: Vec<Generation>,
     walls: Vec<DeckWall>,
     /// `anim` in effect during the run: Some(cycles) or None (off).
@@ -562,7 +565,10 @@ fn material_name(kind: u32) -> String {
 /// settling rest check then falls exactly on the last cycle.
 fn check_cycles(n: u64) -> u64 {
     let limit = (n / 10).max(1);
-    (1..=limit).rev().find(|d| n % d == 0).unwrap_or(1)
+    (1..=limit)
+        .rev()
+        .find(|d| n.is_multiple_of(*d))
+        .unwrap_or(1)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -704,7 +710,7 @@ fn emit(
     for g in &st.generations {
         let user = |m: String| gen_err(g, m);
         let d = prop(g.kind, Property::Diameter, &user)?;
-        if !(d.value > 0.0) {
+        if d.value.is_nan() || d.value <= 0.0 {
             return Err(gen_err(
                 g,
                 format!("type {} has diameter {} (must be > 0)", g.kind, d.value),
@@ -1311,7 +1317,7 @@ fn grid(g: &FlowData) -> Result<Grid, ImportError> {
     let h = g.real(Key::SizeX)? / nx as f64;
     for (size, n) in [(Key::SizeZ, nz), (Key::SizeY, ny)] {
         let hz = g.real(size)? / n as f64;
-        if !(h > 0.0) || (hz - h).abs() > 1e-9 * h {
+        if h.is_nan() || h <= 0.0 || (hz - h).abs() > 1e-9 * h {
             return Err(g.error(
                 size,
                 format!(
