@@ -237,7 +237,10 @@ fn run_deck(dir: &Path, out: &Path) -> Output {
 /// the cycles are the cap) and fills for 120 steps, in vacuum (no `gas`
 /// command: no gas cells) and in air (`gas`: the 82 × 38 grid of
 /// flowdata, found beside the deck). The run directory's resolved case
-/// keeps the walls absent while settling.
+/// keeps the walls absent while settling; that they really are absent shows
+/// in the settling speed: the loose bed (no contacts) falls freely, mean
+/// speed g t, whereas the filling form of the shoe lid (y = 0.018, inside
+/// the bed) would kick the particles it cuts to m/s speeds.
 #[test]
 fn shortened_imported_run_completes_in_vacuum_and_in_air() {
     let tmp = tempfile::tempdir().unwrap();
@@ -253,6 +256,12 @@ fn shortened_imported_run_completes_in_vacuum_and_in_air() {
         assert_eq!(s["steps"], 120, "{s}");
         assert_eq!(s["settle_steps"], 120, "{s}");
         assert_eq!(s["settle_capped"], true);
+        let free_fall = 9.81 * s["settle_time_s"].as_f64().unwrap();
+        let v = s["settle_mean_speed_m_s"].as_f64().unwrap();
+        assert!(
+            v > 0.5 * free_fall && v < 2.0 * free_fall,
+            "{v} vs g t = {free_fall}"
+        );
         assert_eq!(s["particles"], 6000);
         assert_eq!(s["gas_cells"], if air { 82 * 38 } else { 0 }, "{s}");
         let resolved = fs::read_to_string(out.join("case.toml")).unwrap();

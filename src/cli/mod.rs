@@ -27,7 +27,7 @@ enum Command {
     /// Run a case (a TOML file, a preset name or a particles deck of the original program); without CASE, the built-in default case.
     Run {
         case: Option<String>,
-        /// With a particles deck: the gas table (default: `flowdata` beside the deck, if any).
+        /// With a particles deck: the gas table (default: `flowdata` beside the filling deck, or beside the particles deck).
         #[arg(long, value_name = "FLOWDATA")]
         gas: Option<PathBuf>,
         /// With a particles deck: the filling deck that restarts from its saved state.
