@@ -48,11 +48,43 @@ fn short(p: &Path) -> String {
         .unwrap_or_else(|| p.display().to_string())
 }
 
-/// A value with the place it was set.
+/// A command's place: file, line and text, for errors at it.
+#[derive(Debug, Clone)]
+struct Src {
+    file: std::path::PathBuf,
+    line: usize,
+    text: String,
+}
+
+impl Src {
+    fn of(deck: &Deck, c: &Command) -> Self {
+        Src {
+            file: deck.file.clone(),
+            line: c.line,
+            text: c.text.clone(),
+        }
+    }
+    fn error(&self, message: impl Into<String>) -> ImportError {
+        line_error(&self.file, self.line, &self.text, message)
+    }
+}
+
+/// A value with the place it was set (`at`: `file:line` for comments).
 #[derive(Debug, Clone)]
 struct Set<T> {
     value: T,
     at: String,
+    src: Src,
+}
+
+impl<T> Set<T> {
+    fn new(value: T, deck: &Deck, c: &Command) -> Self {
+        Set {
+            value,
+            at: at(deck, c),
+            src: Src::of(deck, c),
+        }
+    }
 }
 
 /// The properties of one type.
@@ -74,6 +106,9 @@ struct DeckWall {
     vel: [f64; 3],
     mat: u32,
     defined: String,
+    /// The command that last set the wall, and the last one before `restart`.
+    src: Src,
+    settle_src: Option<Src>,
     /// End points, velocity and material before the filling deck's first
     /// `awall` of this wall, and that awall.
     before: Option<([[f64; 3]; 2], [f64; 3], u32)>,
@@ -335,10 +370,7 @@ fn walk(deck: &Deck, stage: Stage, st: &mut State) -> Result<Timing, ImportError
                         "`start` must be the first command of the particles deck".into(),
                     ));
                 }
-                st.extents = Some(Set {
-                    value: *extents,
-                    at: at(deck, c),
-                });
+                st.extents = Some(Set::new(*extents, deck, c));
             }
             Cmd::TwoD => {
                 not_after_restart()?;
@@ -352,13 +384,11 @@ fn walk(deck: &Deck, stage: Stage, st: &mut State) -> Result<Timing, ImportError
             } => {
                 not_after_restart()?;
                 setup_only("a property command")?;
-                st.types.entry(*kind).or_default().props.insert(
-                    property.keyword(),
-                    Set {
-                        value: *value,
-                        at: at(deck, c),
-                    },
-                );
+                st.types
+                    .entry(*kind)
+                    .or_default()
+                    .props
+                    .insert(property.keyword(), Set::new(*value, deck, c));
             }
             Cmd::Damp {
                 beta,
@@ -366,10 +396,7 @@ fn walk(deck: &Deck, stage: Stage, st: &mut State) -> Result<Timing, ImportError
             } => {
                 not_after_restart()?;
                 setup_only("`damp`")?;
-                let s = Some(Set {
-                    value: *beta,
-                    at: at(deck, c),
-                });
+                let s = Some(Set::new(*beta, deck, c));
                 if *particle_particle {
                     st.damp_pp = s;
                 } else {
@@ -379,10 +406,7 @@ fn walk(deck: &Deck, stage: Stage, st: &mut State) -> Result<Timing, ImportError
             Cmd::Grav(g) => {
                 not_after_restart()?;
                 setup_only("`grav`")?;
-                st.grav = Some(Set {
-                    value: *g,
-                    at: at(deck, c),
-                });
+                st.grav = Some(Set::new(*g, deck, c));
             }
             Cmd::Dwall(g) => {
                 setup_only("`dwall`")?;
@@ -391,6 +415,8 @@ fn walk(deck: &Deck, stage: Stage, st: &mut State) -> Result<Timing, ImportError
                     vel: g.vel.unwrap_or([0.0; 3]),
                     mat: g.mat.expect("parser requires mat"),
                     defined: format!("{} `{}`", at(deck, c), c.text),
+                    src: Src::of(deck, c),
+                    settle_src: None,
                     before: None,
                     altered: None,
                     filling_only: stage == Stage::Filling,
@@ -410,11 +436,13 @@ fn walk(deck: &Deck, stage: Stage, st: &mut State) -> Result<Timing, ImportError
                 if stage == Stage::Filling {
                     if !w.filling_only && w.before.is_none() {
                         w.before = Some((w.fp, w.vel, w.mat));
+                        w.settle_src = Some(w.src.clone());
                     }
                     w.altered = Some(format!("{} `{}`", at(deck, c), c.text));
                 } else {
                     w.defined = format!("{}; altered by {} `{}`", w.defined, at(deck, c), c.text);
                 }
+                w.src = Src::of(deck, c);
                 if let Some(fp) = fp {
                     w.fp = fp;
                 }
@@ -428,13 +456,7 @@ fn walk(deck: &Deck, stage: Stage, st: &mut State) -> Result<Timing, ImportError
             Cmd::Agglom { region, min, max } => {
                 not_after_restart()?;
                 setup_only("`agglom`")?;
-                st.regions.insert(
-                    *region,
-                    Set {
-                        value: (*min, *max),
-                        at: at(deck, c),
-                    },
-                );
+                st.regions.insert(*region, Set::new((*min, *max), deck, c));
             }
             Cmd::Rgenerate {
                 count,
@@ -474,18 +496,13 @@ fn walk(deck: &Deck, stage: Stage, st: &mut State) -> Result<Timing, ImportError
                         )));
                     }
                     Some(_) if stage == Stage::Filling => {}
-                    _ => {
-                        st.frac = Some(Set {
-                            value: *f,
-                            at: at(deck, c),
-                        })
-                    }
+                    _ => st.frac = Some(Set::new(*f, deck, c)),
                 }
             }
             Cmd::Anim(a) => {
                 st.anim = Some(Set {
-                    value: *a,
                     at: format!("{} `{}`", at(deck, c), c.text),
+                    ..Set::new(*a, deck, c)
                 });
             }
             Cmd::Layers(_) | Cmd::Plot(_) | Cmd::Pri(_) => {
@@ -656,27 +673,12 @@ fn emit(
         if let Some(y) = st.types.get(kind).and_then(|t| t.get(Property::Yield))
             && y.value < e.value
         {
-            let (file, line) = y.at.rsplit_once(':').expect("file:line");
-            let line: usize = line.parse().unwrap_or(0);
-            let deck = if short(&particles.file) == file {
-                particles
-            } else {
-                filling.unwrap_or(particles)
-            };
-            let c = deck
-                .commands
-                .iter()
-                .find(|c| c.line == line)
-                .unwrap_or(first);
-            return Err(deck.error(
-                c,
-                format!(
-                    "yield stress {} Pa below Young's modulus {} Pa: plastic contacts are not \
+            return Err(y.src.error(format!(
+                "yield stress {} Pa below Young's modulus {} Pa: plastic contacts are not \
                      modelled; a purely elastic deck gives a huge value (as 1.9306e30)",
-                    fmt_f64(y.value),
-                    fmt_f64(e.value)
-                ),
-            ));
+                fmt_f64(y.value),
+                fmt_f64(e.value)
+            )));
         }
         mo.blank();
         mo.comment(&format!(
@@ -792,11 +794,8 @@ fn emit(
 
     // Walls.
     let mut walls = Out::default();
-    let wall_check = |w: &DeckWall, fp: [[f64; 3]; 2], vel: [f64; 3]| -> Result<(), ImportError> {
-        let bad = |m: String| ImportError::File {
-            file: particles.file.clone(),
-            message: format!("{}: {m}", w.defined),
-        };
+    let wall_check = |src: &Src, fp: [[f64; 3]; 2], vel: [f64; 3]| -> Result<(), ImportError> {
+        let bad = |m: String| src.error(m);
         for p in fp {
             if (p[2] - z_mid).abs() > 1e-9 * extents.value[2].max(1e-3) {
                 return Err(bad(format!(
@@ -823,16 +822,13 @@ fn emit(
     };
     let mut absent = vec![];
     for (k, w) in st.walls.iter().enumerate() {
-        wall_check(w, w.fp, w.vel)?;
+        wall_check(&w.src, w.fp, w.vel)?;
         if settling && !w.filling_only && w.settling_velocity() != [0.0; 3] {
-            return Err(ImportError::File {
-                file: particles.file.clone(),
-                message: format!(
-                    "{}: this wall would move while settling, and diefill holds the walls \
-                     still then; give it vel(0 0 0) and start it with `awall` after `restart`",
-                    w.defined
-                ),
-            });
+            return Err(w.settle_src.as_ref().unwrap_or(&w.src).error(format!(
+                "wall {} would move while settling, and diefill holds the walls still then; \
+                 give it vel(0 0 0) and start it with `awall` after `restart`",
+                k + 1
+            )));
         }
         walls.blank();
         let mut note = format!("wall {}: {}", k + 1, w.defined);
@@ -895,7 +891,7 @@ fn emit(
         if !settling {
             continue;
         }
-        wall_check(w, fp, [0.0; 3])?;
+        wall_check(w.settle_src.as_ref().unwrap_or(&w.src), fp, [0.0; 3])?;
         walls.blank();
         walls.comment(&format!(
             "wall {} as it stood while settling ({}); it gives way to its filling form \
@@ -954,10 +950,7 @@ fn emit(
         }
     };
     if grav.value[2] != 0.0 {
-        return Err(ImportError::File {
-            file: particles.file.clone(),
-            message: format!("grav ({}): gz must be 0 in 2-D", grav.at),
-        });
+        return Err(grav.src.error("gz must be 0 in 2-D"));
     }
     o.v("gravity", grav.value, &format!("grav ({})", grav.at));
     o.f("time_step_fraction", frac, &frac_note);
@@ -1159,12 +1152,15 @@ fn emit(
         Some(Set {
             value: Some(n),
             at: a,
+            ..
         }) => o.f(
             "snapshot_interval",
             secs(*n),
             &format!("{n} cycles × Δt ({a})"),
         ),
-        Some(Set { value: None, at: a }) => o.f("snapshot_interval", 0.0, &format!("({a})")),
+        Some(Set {
+            value: None, at: a, ..
+        }) => o.f("snapshot_interval", 0.0, &format!("({a})")),
         None => o.f("snapshot_interval", 0.0, "no `anim`: no snapshots"),
     }
     let mut gaps: Vec<u64> = vec![];
@@ -1505,7 +1501,7 @@ mod tests {
             (
                 SMALL.replace("yie", "").replace("grav", "yie 1e6 1\ngrav"),
                 None,
-                "plastic contacts",
+                "p.deck:12: `yie 1e6 1`: yield stress 1e6 Pa below",
             ),
             (
                 SMALL.to_string(),
@@ -1523,7 +1519,7 @@ mod tests {
                     "dwall fp(0 0 0.0005 0.01 0 0.0005) vel(0 1 0) mat(3)",
                 ),
                 Some("restart S\ncyc 5\n"),
-                "would move while settling",
+                "p.deck:13: `dwall fp(0 0 0.0005 0.01 0 0.0005) vel(0 1 0) mat(3)`: wall 1 would move while settling",
             ),
             (
                 SMALL.to_string(),
