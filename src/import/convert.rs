@@ -812,9 +812,10 @@ fn emit(
         }
         Ok(())
     };
+    // The table's suction settings act on the gas: in vacuum they are unused.
     let punch = match gas {
-        Some(g) => punch_wall(g, &st.walls)?,
-        None => None,
+        Some(g) if run.gas.is_some() => punch_wall(g, &st.walls)?,
+        _ => None,
     };
     let die_floor = match gas {
         Some(g) => Some(grid(g)?.die_floor),
@@ -1098,6 +1099,13 @@ fn emit(
             g.line(Key::NewtonIterations),
             g.line(Key::IcgTolerance)
         ));
+        if punch.is_none() && !enabled {
+            o.comment(&format!(
+                "the suction settings (lines {}–{}) act on the gas only: unused in vacuum",
+                g.line(Key::Suction),
+                g.line(Key::PunchWall)
+            ));
+        }
         if let Some(p) = &punch {
             o.raw(
                 "punch_wall",
