@@ -139,20 +139,21 @@ enum CliError {
     Run(#[from] RunError),
     #[error(transparent)]
     Case(#[from] CaseError),
-    #[error(transparent)]
-    Import(#[from] crate::import::ImportError),
     #[error("{0}")]
     Usage(String),
     #[error("{0}")]
     Failure(String),
+    #[error(transparent)]
+    Import(#[from] crate::import::ImportError),
 }
 
 impl CliError {
     fn exit_code(&self) -> i32 {
         match self {
             CliError::Run(e) => e.exit_code(),
-            CliError::Case(_) | CliError::Import(_) | CliError::Usage(_) => 2,
+            CliError::Case(_) | CliError::Usage(_) => 2,
             CliError::Failure(_) => 1,
+            CliError::Import(_) => 2,
         }
     }
 }
