@@ -243,6 +243,13 @@ pub fn convert(
             message: "the particles deck is empty (it must begin with `start`)".into(),
         });
     };
+    if matches!(first.cmd, Cmd::Restart(_)) {
+        return Err(particles.error(
+            first,
+            "this is a filling deck: give the particles deck that saves the state, with this \
+             one as --filling",
+        ));
+    }
     if !matches!(first.cmd, Cmd::Start { .. }) {
         return Err(particles.error(
             first,
@@ -1504,7 +1511,12 @@ mod tests {
     /// Conversions the importer refuses, each naming the line.
     #[test]
     fn unsupported_decks_are_refused_with_their_line() {
-        let cases: [(String, Option<&str>, &str); 6] = [
+        let cases: [(String, Option<&str>, &str); 7] = [
+            (
+                "restart S\ncyc 5\n".to_string(),
+                None,
+                "p.deck:1: `restart S`: this is a filling deck",
+            ),
             (SMALL.replace("2-D\n", ""), None, "p.deck:1: `start"),
             (
                 SMALL.replace("yie", "").replace("grav", "yie 1e6 1\ngrav"),
