@@ -26,9 +26,15 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run a case (a TOML file or a preset name); without CASE, the built-in default case.
+    /// Run a case (a TOML file, a preset name or a particles deck of the original program); without CASE, the built-in default case.
     Run {
         case: Option<String>,
+        /// With a particles deck: the gas table (default: `flowdata` beside the filling deck, or beside the particles deck).
+        #[arg(long, value_name = "FLOWDATA")]
+        gas: Option<PathBuf>,
+        /// With a particles deck: the filling deck that restarts from its saved state.
+        #[arg(long, value_name = "FILLING_DECK")]
+        filling: Option<PathBuf>,
         /// Run directory (default: runs/<case name>-<UTC time>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -53,6 +59,17 @@ enum Command {
     },
     /// Validate a case and print derived quantities; writes nothing.
     Check { case: String },
+    /// Convert the original program's decks into a case file (TOML on stdout).
+    Import {
+        /// The particles deck (set-up, generation, settling, `save`).
+        particles: PathBuf,
+        /// The gas table (default: `flowdata` beside the filling deck, or beside the particles deck).
+        #[arg(long, value_name = "FLOWDATA")]
+        gas: Option<PathBuf>,
+        /// The filling deck (`restart`, `awall`, `gas`, cycles).
+        #[arg(long, value_name = "FILLING_DECK")]
+        filling: Option<PathBuf>,
+    },
     /// List the built-in cases.
     Presets,
     /// Print a built-in case as a complete TOML file.
@@ -167,6 +184,8 @@ enum CliError {
     Usage(String),
     #[error("{0}")]
     Failure(String),
+    #[error(transparent)]
+    Import(#[from] crate::import::ImportError),
 }
 
 impl CliError {
@@ -176,6 +195,7 @@ impl CliError {
             CliError::Sweep(e) => e.exit_code(),
             CliError::Case(_) | CliError::Usage(_) => 2,
             CliError::Failure(_) => 1,
+            CliError::Import(_) => 2,
         }
     }
 }
@@ -193,6 +213,46 @@ struct LoadedCase {
 
 /// Load a case file of either level, or a built-in case by name.
 fn load(spec: &str) -> Result<LoadedCase, CliError> {
+    load_with(spec, None, None)
+}
+
+/// [`load`], where a particles deck (see `import::is_deck`) is imported in
+/// memory with its gas table and filling deck.
+fn load_with(
+    spec: &str,
+    gas: Option<PathBuf>,
+    filling: Option<PathBuf>,
+) -> Result<LoadedCase, CliError> {
+    let path = Path::new(spec);
+    if path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        if crate::import::is_deck(path, &text) {
+            let src = crate::import::Sources {
+                particles: path.to_path_buf(),
+                filling,
+                gas,
+            };
+            let text = crate::import::import(&src)?;
+            return Ok(LoadedCase {
+                case: crate::case::parse_case(&text, path)?,
+                text,
+                scenario_text: None,
+                file: path.to_path_buf(),
+                name: path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "deck".into()),
+            });
+        }
+    }
+    if gas.is_some() || filling.is_some() {
+        return Err(CliError::Usage(format!(
+            "--gas and --filling go with a particles deck of the original program; {spec} is not one"
+        )));
+    }
     let path = Path::new(spec);
     let preset = if path.exists() {
         None
@@ -265,6 +325,8 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
     match cmd {
         Command::Run {
             case,
+            gas,
+            filling,
             out,
             threads,
             force,
@@ -275,6 +337,12 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
         } => {
             let sets = parse_sets(&sets)?;
             let Some(spec) = case else {
+                if gas.is_some() || filling.is_some() {
+                    return Err(CliError::Usage(
+                        "--gas and --filling go with a particles deck of the original program"
+                            .into(),
+                    ));
+                }
                 if beds.is_some() || no_bed_cache {
                     return Err(CliError::Usage(
                         "--beds and --no-bed-cache apply to a case: the default case shares its settled bed in its own directory".into(),
@@ -282,7 +350,7 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
                 }
                 return sweep::default_case(&sets, out, threads, force, stop_after_steps);
             };
-            let mut l = load(&spec)?;
+            let mut l = load_with(&spec, gas, filling)?;
             if !sets.is_empty() {
                 let loaded = scenario::parse_any(&l.text, &l.file)?;
                 let text = crate::sweep::path::override_case(&loaded, &sets)
@@ -329,6 +397,19 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             let l = load(&case)?;
             check::print(&l.case, &l.file)
                 .map_err(|e| CliError::Run(RunError::Setup(e, l.file.clone())))?;
+            Ok(0)
+        }
+        Command::Import {
+            particles,
+            gas,
+            filling,
+        } => {
+            let src = crate::import::Sources {
+                particles,
+                filling,
+                gas,
+            };
+            print!("{}", crate::import::import(&src)?);
             Ok(0)
         }
         Command::Presets => {
