@@ -569,6 +569,9 @@ fn report(outcome: RunOutcome, dir: &Path) -> Result<i32, CliError> {
                 );
             }
             println!("  summary: {}", dir.join("summary.json").display());
+            if dir.join("report.html").exists() {
+                println!("  report:  {}", dir.join("report.html").display());
+            }
             Ok(0)
         }
         RunOutcome::Interrupted { step } => {
