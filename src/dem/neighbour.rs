@@ -179,6 +179,7 @@ impl<D: Dim> NeighbourList<D> {
             self.adj_offsets[i + 1] += self.adj_offsets[i];
         }
         self.adjacency.clear();
+        reserve_total(&mut self.adjacency, self.adj_offsets[n] as usize);
         self.adjacency.resize(self.adj_offsets[n] as usize, 0);
         s.cursor.clear();
         s.cursor.extend_from_slice(&self.adj_offsets[..n]);
@@ -354,6 +355,15 @@ impl<D: Dim> NeighbourList<D> {
     }
 }
 
+/// Make room for `n` entries in all; a buffer that must grow gets half as
+/// much again to spare, so that a list whose length fluctuates around its
+/// working size stops reallocating.
+pub(crate) fn reserve_total<T>(v: &mut Vec<T>, n: usize) {
+    if v.capacity() < n {
+        v.reserve(n + n / 2 - v.len());
+    }
+}
+
 /// Give each entry of `new` the history of the same key in `old` (both
 /// sorted by key), or a fresh history.
 fn merge_history<T, K: Ord + Copy, V: Vector>(
@@ -364,6 +374,7 @@ fn merge_history<T, K: Ord + Copy, V: Vector>(
     key: impl Fn(&T) -> K,
 ) {
     new_hist.clear();
+    reserve_total(new_hist, new.len());
     let mut o = 0;
     for q in new {
         let k = key(q);

@@ -25,7 +25,7 @@ use crate::cfd::solver::StepReport;
 use crate::dem::contact::{ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::PairTable;
-use crate::dem::neighbour::NeighbourList;
+use crate::dem::neighbour::{NeighbourList, reserve_total};
 use crate::dem::particles::Particles;
 use crate::dem::timestep::case_rayleigh_step;
 use crate::geometry::periodic::{PeriodicAxis, separation};
@@ -290,6 +290,8 @@ impl<D: Dim> Stepper<D> {
             w.neighbours.rebuild(&w.particles, &w.walls, t, &w.periodic);
         }
         let nl = &mut w.neighbours;
+        reserve_total(&mut self.pair_slots, nl.pairs.len());
+        reserve_total(&mut self.wall_slots, nl.walls.len());
         self.pair_slots.resize(nl.pairs.len(), PairSlot::default());
         self.wall_slots.resize(nl.walls.len(), WallSlot::default());
         let c1 = Instant::now();
