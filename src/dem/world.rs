@@ -22,7 +22,8 @@
 use crate::case::{Case, Dimension, WallShape};
 use crate::cfd::GasPhase;
 use crate::cfd::solver::StepReport;
-use crate::dem::contact::{ContactKinematics, evaluate};
+use crate::dem::contact::batch::{Batch, LANES};
+use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::PairTable;
 use crate::dem::neighbour::{NeighbourList, reserve_total};
@@ -301,49 +302,84 @@ impl<D: Dim> Stepper<D> {
         let table = &w.table;
         let periodic = &w.periodic;
         nl.pairs
-            .par_iter()
-            .zip(nl.pair_hist.par_iter_mut())
-            .zip(self.pair_slots.par_iter_mut())
-            .with_min_len(PARALLEL_MIN)
-            .for_each(|((q, h), slot)| {
-                let (i, j) = (q.first as usize, q.second as usize);
-                let d = separation(periodic, p.pos[i], p.pos[j]);
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let dist2 = d.length_squared();
-                let reach = ri + rj;
-                if !h.active && dist2 > reach * reach {
-                    *slot = PairSlot::default();
-                    return;
+            .par_chunks(LANES)
+            .zip(nl.pair_hist.par_chunks_mut(LANES))
+            .zip(self.pair_slots.par_chunks_mut(LANES))
+            .with_min_len(PARALLEL_MIN / LANES)
+            .for_each_init(Batch::default, |batch, ((pairs, hist), slots)| {
+                batch.len = 0;
+                for (k, ((q, h), slot)) in pairs
+                    .iter()
+                    .zip(hist.iter_mut())
+                    .zip(slots.iter_mut())
+                    .enumerate()
+                {
+                    let (i, j) = (q.first as usize, q.second as usize);
+                    let d = separation(periodic, p.pos[i], p.pos[j]);
+                    let (ri, rj) = (p.radius[i], p.radius[j]);
+                    let dist2 = d.length_squared();
+                    let reach = ri + rj;
+                    if !h.active && dist2 > reach * reach {
+                        *slot = PairSlot::default();
+                        continue;
+                    }
+                    let dist = dist2.sqrt();
+                    let overlap = reach - dist;
+                    let half_overlap = 0.5 * overlap;
+                    let n = d * (1.0 / dist);
+                    let (li, lj) = (ri - half_overlap, rj - half_overlap);
+                    let vci = p.vel[i] + D::cross_av(p.omega[i], n * li);
+                    let vcj = p.vel[j] + D::cross_av(p.omega[j], n * (-lj));
+                    let vrel = vci - vcj;
+                    let vt = vrel - n * vrel.dot(n);
+                    let (mi, mj) = (p.mass[i], p.mass[j]);
+                    // R* = ri rj/(ri + rj) and m* = mi mj/(mi + mj) with one division.
+                    let inv = 1.0 / (reach * (mi + mj));
+                    let kin = ContactKinematics {
+                        normal: n,
+                        overlap,
+                        d_overlap: vrel.dot(n) * dt,
+                        d_delta_t: vt * dt,
+                        r_star: ri * rj * (mi + mj) * inv,
+                        m_star: mi * mj * reach * inv,
+                        dt,
+                        inv_dt,
+                    };
+                    let pc =
+                        table.particle_particle(p.material[i] as usize, p.material[j] as usize);
+                    if overlap > 0.0 && !pc.adhesive() {
+                        // Touching, not adhesive: to the batch (a contact
+                        // that forms now starts from a fresh history, as
+                        // in `evaluate`).
+                        if !h.active {
+                            *h = ContactHistory {
+                                active: true,
+                                ..Default::default()
+                            };
+                        }
+                        batch.push(k as u32, half_overlap, &kin, pc, h);
+                        continue;
+                    }
+                    // Adhesive, or apart (the contact breaks or never
+                    // formed): the law as written.
+                    let cf = evaluate(&kin, pc, h);
+                    *slot = PairSlot {
+                        force: cf.on_first,
+                        moment: D::cross_vv(n, cf.tangential_on_first),
+                        half_overlap,
+                    };
                 }
-                let dist = dist2.sqrt();
-                let overlap = reach - dist;
-                let half_overlap = 0.5 * overlap;
-                let n = d * (1.0 / dist);
-                let (li, lj) = (ri - half_overlap, rj - half_overlap);
-                let vci = p.vel[i] + D::cross_av(p.omega[i], n * li);
-                let vcj = p.vel[j] + D::cross_av(p.omega[j], n * (-lj));
-                let vrel = vci - vcj;
-                let vt = vrel - n * vrel.dot(n);
-                let (mi, mj) = (p.mass[i], p.mass[j]);
-                // R* = ri rj/(ri + rj) and m* = mi mj/(mi + mj) with one division.
-                let inv = 1.0 / (reach * (mi + mj));
-                let kin = ContactKinematics {
-                    normal: n,
-                    overlap,
-                    d_overlap: vrel.dot(n) * dt,
-                    d_delta_t: vt * dt,
-                    r_star: ri * rj * (mi + mj) * inv,
-                    m_star: mi * mj * reach * inv,
-                    dt,
-                    inv_dt,
-                };
-                let pc = table.particle_particle(p.material[i] as usize, p.material[j] as usize);
-                let cf = evaluate(&kin, pc, h);
-                *slot = PairSlot {
-                    force: cf.on_first,
-                    moment: D::cross_vv(n, cf.tangential_on_first),
-                    half_overlap,
-                };
+                batch.run::<D::V>();
+                for l in 0..batch.len {
+                    let k = batch.index[l] as usize;
+                    batch.history(l, &mut hist[k]);
+                    let (force, tangential) = batch.forces::<D::V>(l);
+                    slots[k] = PairSlot {
+                        force,
+                        moment: D::cross_vv(batch.normal(l), tangential),
+                        half_overlap: batch.aux[l],
+                    };
+                }
             });
         let c2 = Instant::now();
         self.timings.pair_forces += c2 - c1;

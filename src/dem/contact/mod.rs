@@ -9,6 +9,7 @@
 //! [`ContactHistory`]. The dashpot forces act on the bodies but are never
 //! stored in the history.
 
+pub mod batch;
 pub mod cbrt;
 pub mod damping;
 pub mod hertz;

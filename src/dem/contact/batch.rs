@@ -1,0 +1,652 @@
+//! The non-adhesive contact law (Hertz + Thornton–Yin + dashpots) over a
+//! batch of touching contacts in struct-of-arrays form, branch-free so that
+//! the compiler vectorises it.
+//!
+//! [`super::evaluate`] is the law as written, one contact at a time; its
+//! branches (loading, unloading, reloading, the friction cap, the no-slip
+//! test, the axis update) depend on each contact's history and are hard to
+//! predict, and nearly every contact needs a cube root. Here the caller
+//! collects the contacts that touch (overlap > 0, history already active)
+//! into a [`Batch`] and [`Batch::run`] evaluates every branch for all lanes
+//! and picks the result with selects. Each lane performs exactly the
+//! floating-point operations `evaluate` performs for that contact, in the
+//! same order (IEEE add, multiply, divide and square root are correctly
+//! rounded, and Rust never fuses a multiply and an add on its own), so the
+//! forces and histories are bitwise those of `evaluate`, whatever the
+//! vector width. Adhesive (JKR) contacts, contacts that form or break this
+//! step and contacts that do not touch stay with the caller and `evaluate`.
+//!
+//! The kernel is compiled three times — for AVX-512, for AVX2 and for the
+//! baseline target — and the widest the CPU supports is chosen at run time
+//! (`is_x86_feature_detected!`), so the binary stays portable. The
+//! dispatch is a few lines of `#[target_feature]`; the `multiversion` crate
+//! would generate the same.
+
+use super::thornton_yin::TangentialState;
+use super::{ContactHistory, ContactKinematics, damping, hertz};
+use crate::dem::dim::Vector;
+use crate::dem::material::PairConstants;
+use std::sync::atomic::{AtomicU8, Ordering};
+
+/// Lanes per batch.
+pub const LANES: usize = 64;
+
+const LOADING: f64 = 0.0;
+const UNLOADING: f64 = 1.0;
+const RELOADING: f64 = 2.0;
+
+/// Touching contacts of one batch, struct-of-arrays; vectors by component
+/// (only the first `V::DIM` are used).
+#[derive(Debug, Clone)]
+pub struct Batch {
+    pub len: usize,
+    /// Caller's index of each lane's contact.
+    pub index: [u32; LANES],
+    /// Caller's per-lane value (half the overlap, or a wall lever).
+    pub aux: [f64; LANES],
+    normal: [[f64; LANES]; 3],
+    overlap: [f64; LANES],
+    d_overlap: [f64; LANES],
+    d_delta_t: [[f64; LANES]; 3],
+    r_star: [f64; LANES],
+    m_star: [f64; LANES],
+    e_star: [f64; LANES],
+    g_star: [f64; LANES],
+    friction: [f64; LANES],
+    beta: [f64; LANES],
+    inv_dt: [f64; LANES],
+    // History, read and written back.
+    ft: [[f64; LANES]; 3],
+    axis: [[f64; LANES]; 3],
+    ft_star: [f64; LANES],
+    ft_2star: [f64; LANES],
+    normal_force: [f64; LANES],
+    state: [f64; LANES],
+    // Results.
+    on_first: [[f64; LANES]; 3],
+    tangential_on_first: [[f64; LANES]; 3],
+}
+
+impl Default for Batch {
+    fn default() -> Self {
+        let z = [0.0; LANES];
+        Batch {
+            len: 0,
+            index: [0; LANES],
+            aux: z,
+            normal: [z; 3],
+            overlap: z,
+            d_overlap: z,
+            d_delta_t: [z; 3],
+            r_star: z,
+            m_star: z,
+            e_star: z,
+            g_star: z,
+            friction: z,
+            beta: z,
+            inv_dt: z,
+            ft: [z; 3],
+            axis: [z; 3],
+            ft_star: z,
+            ft_2star: z,
+            normal_force: z,
+            state: z,
+            on_first: [z; 3],
+            tangential_on_first: [z; 3],
+        }
+    }
+}
+
+fn state_code(s: TangentialState) -> f64 {
+    match s {
+        TangentialState::Loading => LOADING,
+        TangentialState::Unloading => UNLOADING,
+        TangentialState::Reloading => RELOADING,
+    }
+}
+
+fn state_of(code: f64) -> TangentialState {
+    if code == UNLOADING {
+        TangentialState::Unloading
+    } else if code == RELOADING {
+        TangentialState::Reloading
+    } else {
+        TangentialState::Loading
+    }
+}
+
+fn vec_of<V: Vector>(a: &[[f64; LANES]; 3], l: usize) -> V {
+    let mut v = V::ZERO;
+    for (c, row) in a.iter().enumerate().take(V::DIM) {
+        v.set(c, row[l]);
+    }
+    v
+}
+
+impl Batch {
+    pub fn is_full(&self) -> bool {
+        self.len == LANES
+    }
+
+    /// Add a touching, non-adhesive contact (`k.overlap > 0`, `h.active`).
+    #[inline]
+    pub fn push<V: Vector>(
+        &mut self,
+        index: u32,
+        aux: f64,
+        k: &ContactKinematics<V>,
+        pc: &PairConstants,
+        h: &ContactHistory<V>,
+    ) {
+        debug_assert!(h.active && k.overlap > 0.0 && !pc.adhesive());
+        let l = self.len;
+        self.index[l] = index;
+        self.aux[l] = aux;
+        for c in 0..V::DIM {
+            self.normal[c][l] = k.normal.get(c);
+            self.d_delta_t[c][l] = k.d_delta_t.get(c);
+            self.ft[c][l] = h.tangential.ft.get(c);
+            self.axis[c][l] = h.tangential.axis.get(c);
+        }
+        self.overlap[l] = k.overlap;
+        self.d_overlap[l] = k.d_overlap;
+        self.r_star[l] = k.r_star;
+        self.m_star[l] = k.m_star;
+        self.inv_dt[l] = k.inv_dt;
+        self.e_star[l] = pc.e_star;
+        self.g_star[l] = pc.g_star;
+        self.friction[l] = pc.friction;
+        self.beta[l] = pc.beta;
+        self.ft_star[l] = h.tangential.ft_star;
+        self.ft_2star[l] = h.tangential.ft_2star;
+        self.normal_force[l] = h.normal_force;
+        self.state[l] = state_code(h.tangential.state);
+        self.len += 1;
+    }
+
+    /// Lane `l`'s history after [`run`](Self::run), written into `h`.
+    #[inline]
+    pub fn history<V: Vector>(&self, l: usize, h: &mut ContactHistory<V>) {
+        h.normal_force = self.normal_force[l];
+        h.tangential.ft = vec_of(&self.ft, l);
+        h.tangential.axis = vec_of(&self.axis, l);
+        h.tangential.ft_star = self.ft_star[l];
+        h.tangential.ft_2star = self.ft_2star[l];
+        h.tangential.state = state_of(self.state[l]);
+    }
+
+    /// Lane `l`'s unit normal.
+    #[inline]
+    pub fn normal<V: Vector>(&self, l: usize) -> V {
+        vec_of(&self.normal, l)
+    }
+
+    /// Lane `l`'s total force on the first body and its tangential part.
+    #[inline]
+    pub fn forces<V: Vector>(&self, l: usize) -> (V, V) {
+        (
+            vec_of(&self.on_first, l),
+            vec_of(&self.tangential_on_first, l),
+        )
+    }
+
+    /// Evaluate every lane with the widest kernel the CPU supports.
+    pub fn run<V: Vector>(&mut self) {
+        self.run_on::<V>(Path::detected());
+    }
+
+    /// Evaluate every lane with the given kernel (which the CPU must
+    /// support: see [`Path::available`]).
+    pub fn run_on<V: Vector>(&mut self, path: Path) {
+        match V::DIM {
+            2 => self.dispatch::<2>(path),
+            _ => self.dispatch::<3>(path),
+        }
+    }
+
+    fn dispatch<const K: usize>(&mut self, path: Path) {
+        match path {
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512 => {
+                assert!(Path::Avx512.supported());
+                // SAFETY: the CPU has the features (checked above).
+                unsafe { kernel_avx512::<K>(self) }
+            }
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2 => {
+                assert!(Path::Avx2.supported());
+                // SAFETY: the CPU has the features (checked above).
+                unsafe { kernel_avx2::<K>(self) }
+            }
+            _ => kernel::<K>(self),
+        }
+    }
+}
+
+/// A compiled variant of the batch kernel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Path {
+    /// The baseline target's instructions.
+    Baseline,
+    /// AVX2 + FMA (FMA is enabled but never used for contraction).
+    Avx2,
+    /// AVX-512 F/DQ/VL.
+    Avx512,
+}
+
+static DETECTED: AtomicU8 = AtomicU8::new(u8::MAX);
+
+impl Path {
+    /// Whether this CPU can run the variant.
+    pub fn supported(self) -> bool {
+        match self {
+            Path::Baseline => true,
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2 => is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"),
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512 => {
+                is_x86_feature_detected!("avx512f")
+                    && is_x86_feature_detected!("avx512dq")
+                    && is_x86_feature_detected!("avx512vl")
+                    && Path::Avx2.supported()
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The variants this CPU can run, narrowest first.
+    pub fn available() -> impl Iterator<Item = Path> {
+        [Path::Baseline, Path::Avx2, Path::Avx512]
+            .into_iter()
+            .filter(|p| p.supported())
+    }
+
+    /// The widest supported variant (detected once).
+    pub fn detected() -> Path {
+        let code = DETECTED.load(Ordering::Relaxed);
+        let from = |c: u8| match c {
+            2 => Path::Avx512,
+            1 => Path::Avx2,
+            _ => Path::Baseline,
+        };
+        if code != u8::MAX {
+            return from(code);
+        }
+        let best = Path::available().last().unwrap_or(Path::Baseline);
+        let c = match best {
+            Path::Baseline => 0,
+            Path::Avx2 => 1,
+            Path::Avx512 => 2,
+        };
+        DETECTED.store(c, Ordering::Relaxed);
+        best
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn kernel_avx512<const K: usize>(b: &mut Batch) {
+    kernel::<K>(b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn kernel_avx2<const K: usize>(b: &mut Batch) {
+    kernel::<K>(b)
+}
+
+#[inline(always)]
+fn dot<const K: usize>(a: &[f64; K], b: &[f64; K]) -> f64 {
+    // Left to right, as glam's dot: (a0 b0 + a1 b1) + a2 b2.
+    let mut s = a[0] * b[0];
+    for c in 1..K {
+        s += a[c] * b[c];
+    }
+    s
+}
+
+#[inline(always)]
+fn select(c: bool, a: f64, b: f64) -> f64 {
+    if c { a } else { b }
+}
+
+/// The cube root of `cbrt.rs` without branches (the same operations; the
+/// special cases become selects).
+#[inline(always)]
+fn cbrt_select(x: f64) -> f64 {
+    const B1: u64 = 715_094_163;
+    const B2: u64 = 696_219_795;
+    const P0: f64 = 1.875_951_824_271_77;
+    const P1: f64 = -1.884_979_795_433_771_7;
+    const P2: f64 = 1.621_429_720_105_354_5;
+    const P3: f64 = -0.758_397_934_778_766;
+    const P4: f64 = 0.145_996_192_886_612_45;
+    let hx0 = (x.to_bits() >> 32) & 0x7fff_ffff;
+    let special = hx0 >= 0x7ff0_0000;
+    let small = hx0 < 0x0010_0000;
+    let xs = x * f64::from_bits(0x4350_0000_0000_0000);
+    let bits = if small { xs.to_bits() } else { x.to_bits() };
+    let hx = (bits >> 32) & 0x7fff_ffff;
+    let zero = small & (hx == 0);
+    // hx / 3 for hx < 2^32 by the exact multiply-shift.
+    let third = (hx * 0xaaaa_aaab) >> 33;
+    let hx = third + if small { B2 } else { B1 };
+    let mut t = f64::from_bits((bits & (1u64 << 63)) | (hx << 32));
+    let r = (t * t) * (t / x);
+    t *= (P0 + r * (P1 + r * P2)) + ((r * r) * r) * (P3 + r * P4);
+    t = f64::from_bits((t.to_bits().wrapping_add(0x8000_0000)) & 0xffff_ffff_c000_0000);
+    let s = t * t;
+    let mut r = x / s;
+    let w = t + t;
+    r = (r - t) / (w + r);
+    let y = t + t * r;
+    select(special, x + x, select(zero, x, y))
+}
+
+#[inline(always)]
+fn kernel<const K: usize>(b: &mut Batch) {
+    for l in 0..b.len {
+        let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
+        let dd: [f64; K] = std::array::from_fn(|c| b.d_delta_t[c][l]);
+        let mut ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
+        let mut axis: [f64; K] = std::array::from_fn(|c| b.axis[c][l]);
+        let state0 = b.state[l];
+        let (mu, beta, m_star, inv_dt) = (b.friction[l], b.beta[l], b.m_star[l], b.inv_dt[l]);
+
+        // TangentialHistory::rotate_for_advance: the force...
+        let m2 = dot(&ft, &ft);
+        let ftn = dot(&ft, &n);
+        let p: [f64; K] = std::array::from_fn(|c| ft[c] - n[c] * ftn);
+        let p2 = dot(&p, &p);
+        let s = (m2 / p2).sqrt();
+        for c in 0..K {
+            ft[c] = select(m2 > 0.0, select(p2 > 0.0, p[c] * s, 0.0), ft[c]);
+        }
+        // ... and the axis, unless advance redefines it.
+        let ft_zero = ft.iter().fold(true, |z, &v| z & (v == 0.0));
+        let axis_zero = axis.iter().fold(true, |z, &v| z & (v == 0.0));
+        let turn = ((state0 != LOADING) | ft_zero) & !axis_zero;
+        let an = dot(&axis, &n);
+        let a: [f64; K] = std::array::from_fn(|c| axis[c] - n[c] * an);
+        let a2 = dot(&a, &a);
+        let inv_a = 1.0 / a2.sqrt();
+        for c in 0..K {
+            axis[c] = select(turn, select(a2 > 0.0, a[c] * inv_a, 0.0), axis[c]);
+        }
+
+        // Hertz.
+        let normal = hertz::hertz(b.e_star[l], b.r_star[l], b.overlap[l]);
+        let f_n = normal.force;
+        let dfn = f_n - b.normal_force[l];
+
+        // TangentialHistory::advance.
+        let mu_fn = mu * f_n;
+        let k0 = 8.0 * b.g_star[l] * normal.radius;
+        let limit = mu * f_n;
+        let no_friction = (mu_fn <= 0.0) | (limit <= 0.0);
+        let mu_dfn = mu * dfn;
+        let mut ft_star = b.ft_star[l] + mu_dfn;
+        let mut ft_2star = b.ft_2star[l] - mu_dfn;
+        let d2 = dot(&dd, &dd);
+        let loading = state0 == LOADING;
+        let m2 = dot(&ft, &ft);
+        let inv_m = 1.0 / m2.sqrt();
+        let inv_d = 1.0 / d2.sqrt();
+        for c in 0..K {
+            let fresh = select(
+                m2 > 0.0,
+                ft[c] * inv_m,
+                select(d2 > 0.0, dd[c] * inv_d, axis[c]),
+            );
+            axis[c] = select(loading, fresh, axis[c]);
+        }
+        let f = dot(&ft, &axis);
+        let ds = dot(&dd, &axis);
+        let perp_old: [f64; K] = std::array::from_fn(|c| ft[c] - axis[c] * f);
+        let perp_inc: [f64; K] = std::array::from_fn(|c| dd[c] - axis[c] * ds);
+
+        let to_unloading = ((state0 == LOADING) | (state0 == RELOADING)) & (ds < 0.0);
+        let to_reloading = (state0 == UNLOADING) & (ds > 0.0);
+        let state1 = select(
+            to_unloading,
+            UNLOADING,
+            select(to_reloading, RELOADING, state0),
+        );
+        ft_star = select(to_unloading, f, ft_star);
+        ft_2star = select(to_reloading, f, ft_2star);
+
+        let no_slip = (dfn > 0.0) & (d2 * (k0 * k0) < mu_dfn * mu_dfn);
+        let unloading = state1 == UNLOADING;
+        let u = select(unloading, ft_star - f, f - ft_2star);
+        let t3 = select(
+            state1 == LOADING,
+            1.0 - (f + mu_dfn) / mu_fn,
+            1.0 - (u + 2.0 * mu_dfn) / (2.0 * mu_fn),
+        );
+        let theta = select(no_slip, 1.0, cbrt_select(t3.clamp(0.0, 1.0)));
+        let kt = k0 * theta;
+        let sign = select(unloading, -1.0, 1.0);
+        let f_new = f + kt * ds + sign * (1.0 - theta) * mu_dfn;
+        let back = ((state1 == RELOADING) & (f_new >= ft_star)) | (unloading & (f_new <= -ft_star));
+        let state2 = select(back, LOADING, state1);
+
+        let mut ft_new: [f64; K] =
+            std::array::from_fn(|c| axis[c] * f_new + perp_old[c] + perp_inc[c] * kt);
+        let m2 = dot(&ft_new, &ft_new);
+        let sliding = m2 >= limit * limit;
+        let cap = limit / m2.sqrt();
+        for v in &mut ft_new {
+            *v = select(sliding, *v * cap, *v);
+        }
+        let state3 = select(sliding, LOADING, state2);
+
+        // No normal load to carry friction: nothing is stored.
+        let sliding = sliding | no_friction;
+        let kt = select(no_friction, 0.0, kt);
+        for c in 0..K {
+            b.ft[c][l] = select(no_friction, 0.0, ft_new[c]);
+            b.axis[c][l] = select(no_friction, 0.0, axis[c]);
+        }
+        b.ft_star[l] = select(no_friction, 0.0, ft_star);
+        b.ft_2star[l] = select(no_friction, 0.0, ft_2star);
+        b.state[l] = select(no_friction, LOADING, state3);
+        b.normal_force[l] = f_n;
+
+        // Dashpots.
+        let f_nd = damping::dashpot(
+            beta,
+            m_star,
+            normal.stiffness.max(0.0),
+            b.d_overlap[l],
+            inv_dt,
+        );
+        let c_t = damping::dashpot(beta, m_star, kt, 1.0, inv_dt);
+        let push = -(f_n + f_nd);
+        for c in 0..K {
+            let t_d = select(sliding, 0.0, dd[c] * c_t);
+            let t = -(b.ft[c][l] + t_d);
+            b.tangential_on_first[c][l] = t;
+            b.on_first[c][l] = n[c] * push + t;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::contact::cbrt::cbrt;
+    use crate::dem::contact::evaluate;
+    use crate::dem::contact::thornton_yin::TangentialHistory;
+    use glam::{DVec2, DVec3};
+
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn sym(&mut self) -> f64 {
+            2.0 * self.next() - 1.0
+        }
+    }
+
+    fn unit<V: Vector>(r: &mut Rng) -> V {
+        let mut v = V::ZERO;
+        for c in 0..V::DIM {
+            v.set(c, r.sym());
+        }
+        v * (1.0 / v.length())
+    }
+
+    /// A random touching contact with a random (but consistent) history:
+    /// every branch of the law is visited — each state, sliding and not,
+    /// zero force or axis, loading and unloading normal force, no friction.
+    fn case<V: Vector>(r: &mut Rng) -> (ContactKinematics<V>, PairConstants, ContactHistory<V>) {
+        let n: V = unit(r);
+        let r_star = 5e-5 * (1.0 + r.next());
+        let overlap = 1e-7 * r.next() + 1e-12;
+        let dt = 1e-7;
+        let pick = r.next();
+        let mut dd: V = unit(r);
+        dd = (dd - n * dd.dot(n)) * (1e-9 * r.sym());
+        if pick < 0.05 {
+            dd = V::ZERO;
+        }
+        let friction = if r.next() < 0.05 { 0.0 } else { 0.3 };
+        let pc = PairConstants {
+            e_star: 4.78e9,
+            g_star: 1.8e9,
+            friction,
+            surface_energy: 0.0,
+            beta: 0.03,
+        };
+        let fn_now = hertz::hertz(pc.e_star, r_star, overlap).force;
+        let normal_force = fn_now * (1.0 + 0.01 * r.sym());
+        let limit = friction * normal_force;
+        let mut ft: V = unit(r);
+        ft = ft * (limit * 1.1 * r.next());
+        if r.next() < 0.05 {
+            ft = V::ZERO;
+        }
+        let axis: V = if r.next() < 0.05 { V::ZERO } else { unit(r) };
+        let state = match (r.next() * 3.0) as u32 {
+            0 => TangentialState::Loading,
+            1 => TangentialState::Unloading,
+            _ => TangentialState::Reloading,
+        };
+        let h = ContactHistory {
+            active: true,
+            peeled: false,
+            normal_force,
+            tangential: TangentialHistory {
+                ft,
+                axis,
+                ft_star: limit * r.sym(),
+                ft_2star: limit * r.sym(),
+                state,
+            },
+        };
+        let k = ContactKinematics {
+            normal: n,
+            overlap,
+            d_overlap: 1e-10 * r.sym(),
+            d_delta_t: dd,
+            r_star,
+            m_star: 1e-9 * (1.0 + r.next()),
+            dt,
+            inv_dt: 1.0 / dt,
+        };
+        (k, pc, h)
+    }
+
+    fn bits<V: Vector>(v: V) -> Vec<u64> {
+        let mut out = vec![];
+        v.bits(&mut out);
+        out
+    }
+
+    fn same<V: Vector>(a: &ContactHistory<V>, b: &ContactHistory<V>) -> bool {
+        a.active == b.active
+            && a.peeled == b.peeled
+            && a.normal_force.to_bits() == b.normal_force.to_bits()
+            && bits(a.tangential.ft) == bits(b.tangential.ft)
+            && bits(a.tangential.axis) == bits(b.tangential.axis)
+            && a.tangential.ft_star.to_bits() == b.tangential.ft_star.to_bits()
+            && a.tangential.ft_2star.to_bits() == b.tangential.ft_2star.to_bits()
+            && a.tangential.state == b.tangential.state
+    }
+
+    /// Every kernel variant gives bitwise what `evaluate` gives, force and
+    /// history, over many random contacts (several steps each, so that the
+    /// histories the kernel wrote are fed back in).
+    fn matches_evaluate<V: Vector>() {
+        let mut r = Rng(0x5eed);
+        for path in Path::available() {
+            for _ in 0..200 {
+                let mut cases: Vec<_> = (0..LANES - 3).map(|_| case::<V>(&mut r)).collect();
+                for _step in 0..4 {
+                    let mut b = Batch::default();
+                    for (i, (k, pc, h)) in cases.iter().enumerate() {
+                        b.push(i as u32, 0.0, k, pc, h);
+                    }
+                    b.run_on::<V>(path);
+                    for (l, (k, pc, h)) in cases.iter_mut().enumerate() {
+                        let mut want = *h;
+                        let cf = evaluate(k, pc, &mut want);
+                        let mut got = *h;
+                        b.history(l, &mut got);
+                        let (on_first, tangential) = b.forces::<V>(l);
+                        assert!(same(&got, &want), "{path:?}: {got:?} != {want:?}");
+                        assert_eq!(bits(on_first), bits(cf.on_first), "{path:?}");
+                        assert_eq!(bits(tangential), bits(cf.tangential_on_first), "{path:?}");
+                        *h = want;
+                        // Next step: a new increment, the overlap changes.
+                        let (k2, _, _) = case::<V>(&mut r);
+                        k.d_delta_t = k2.d_delta_t - k.normal * k2.d_delta_t.dot(k.normal);
+                        k.overlap *= 1.0 + 0.02 * r.sym();
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn kernels_match_evaluate_bitwise_3d() {
+        matches_evaluate::<DVec3>();
+    }
+
+    #[test]
+    fn kernels_match_evaluate_bitwise_2d() {
+        matches_evaluate::<DVec2>();
+    }
+
+    /// The branch-free cube root is `cbrt` bit for bit, and the
+    /// multiply-shift is hx / 3 for every high word a double can have.
+    #[test]
+    fn cube_root_select_matches() {
+        let mut r = Rng(7);
+        for k in 0..100_000 {
+            let u = r.next();
+            let x = if k % 2 == 0 {
+                u
+            } else {
+                10f64.powf(600.0 * u - 300.0)
+            };
+            assert_eq!(cbrt_select(x).to_bits(), cbrt(x).to_bits(), "{x}");
+        }
+        for x in [0.0, -0.0, 1.0, 5e-324, 1e-310, f64::INFINITY, f64::MAX] {
+            assert_eq!(cbrt_select(x).to_bits(), cbrt(x).to_bits(), "{x}");
+        }
+        assert!(cbrt_select(f64::NAN).is_nan());
+        for hx in (0u64..0x8000_0000)
+            .step_by(997)
+            .chain([0x7fff_ffff, 3, 2, 1])
+        {
+            assert_eq!((hx * 0xaaaa_aaab) >> 33, hx / 3);
+        }
+    }
+}
