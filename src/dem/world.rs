@@ -23,7 +23,7 @@ use crate::case::{Case, Dimension, WallShape};
 use crate::cfd::GasPhase;
 use crate::cfd::solver::StepReport;
 use crate::dem::contact::batch::{Batch, LANES};
-use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
+use crate::dem::contact::{ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::PairTable;
 use crate::dem::neighbour::{NeighbourList, reserve_total};
@@ -261,6 +261,45 @@ struct WallSlot<D: Dim> {
     torque: D::A,
 }
 
+/// Kinematics of the pair (i, j) with separation `d` = x_j − x_i: the unit
+/// normal, overlap, and the normal and tangential surface increments over
+/// the last step from the half-step velocities. [`Batch`] forms the same
+/// for the pairs it takes, operation for operation.
+#[inline]
+fn pair_kinematics<D: Dim>(
+    p: &Particles<D>,
+    i: usize,
+    j: usize,
+    d: D::V,
+    dt: f64,
+    inv_dt: f64,
+) -> ContactKinematics<D::V> {
+    let (ri, rj) = (p.radius[i], p.radius[j]);
+    let reach = ri + rj;
+    let dist = d.length_squared().sqrt();
+    let overlap = reach - dist;
+    let half_overlap = 0.5 * overlap;
+    let n = d * (1.0 / dist);
+    let (li, lj) = (ri - half_overlap, rj - half_overlap);
+    let vci = p.vel[i] + D::cross_av(p.omega[i], n * li);
+    let vcj = p.vel[j] + D::cross_av(p.omega[j], n * (-lj));
+    let vrel = vci - vcj;
+    let vt = vrel - n * vrel.dot(n);
+    let (mi, mj) = (p.mass[i], p.mass[j]);
+    // R* = ri rj/(ri + rj) and m* = mi mj/(mi + mj) with one division.
+    let inv = 1.0 / (reach * (mi + mj));
+    ContactKinematics {
+        normal: n,
+        overlap,
+        d_overlap: vrel.dot(n) * dt,
+        d_delta_t: vt * dt,
+        r_star: ri * rj * (mi + mj) * inv,
+        m_star: mi * mj * reach * inv,
+        dt,
+        inv_dt,
+    }
+}
+
 /// Advances a [`World`]; owns only scratch memory and timers.
 #[derive(Debug, Default)]
 pub struct Stepper<D: Dim> {
@@ -317,68 +356,59 @@ impl<D: Dim> Stepper<D> {
                     let (i, j) = (q.first as usize, q.second as usize);
                     let d = separation(periodic, p.pos[i], p.pos[j]);
                     let (ri, rj) = (p.radius[i], p.radius[j]);
-                    let dist2 = d.length_squared();
                     let reach = ri + rj;
-                    if !h.active && dist2 > reach * reach {
+                    if !h.active && d.length_squared() > reach * reach {
                         *slot = PairSlot::default();
                         continue;
                     }
-                    let dist = dist2.sqrt();
-                    let overlap = reach - dist;
-                    let half_overlap = 0.5 * overlap;
-                    let n = d * (1.0 / dist);
-                    let (li, lj) = (ri - half_overlap, rj - half_overlap);
-                    let vci = p.vel[i] + D::cross_av(p.omega[i], n * li);
-                    let vcj = p.vel[j] + D::cross_av(p.omega[j], n * (-lj));
-                    let vrel = vci - vcj;
-                    let vt = vrel - n * vrel.dot(n);
-                    let (mi, mj) = (p.mass[i], p.mass[j]);
-                    // R* = ri rj/(ri + rj) and m* = mi mj/(mi + mj) with one division.
-                    let inv = 1.0 / (reach * (mi + mj));
-                    let kin = ContactKinematics {
-                        normal: n,
-                        overlap,
-                        d_overlap: vrel.dot(n) * dt,
-                        d_delta_t: vt * dt,
-                        r_star: ri * rj * (mi + mj) * inv,
-                        m_star: mi * mj * reach * inv,
-                        dt,
-                        inv_dt,
-                    };
                     let pc =
                         table.particle_particle(p.material[i] as usize, p.material[j] as usize);
-                    if overlap > 0.0 && !pc.adhesive() {
-                        // Touching, not adhesive: to the batch (a contact
-                        // that forms now starts from a fresh history, as
-                        // in `evaluate`).
-                        if !h.active {
-                            *h = ContactHistory {
-                                active: true,
-                                ..Default::default()
-                            };
-                        }
-                        batch.push(k as u32, half_overlap, &kin, pc, h);
+                    if pc.adhesive() {
+                        let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
+                        let cf = evaluate(&kin, pc, h);
+                        *slot = PairSlot {
+                            force: cf.on_first,
+                            moment: D::cross_vv(kin.normal, cf.tangential_on_first),
+                            half_overlap: 0.5 * kin.overlap,
+                        };
                         continue;
                     }
-                    // Adhesive, or apart (the contact breaks or never
-                    // formed): the law as written.
-                    let cf = evaluate(&kin, pc, h);
-                    *slot = PairSlot {
-                        force: cf.on_first,
-                        moment: D::cross_vv(n, cf.tangential_on_first),
-                        half_overlap,
-                    };
+                    batch.push_pair(
+                        k as u32,
+                        d,
+                        [p.vel[i], p.vel[j]],
+                        [D::ang_to3(p.omega[i]), D::ang_to3(p.omega[j])],
+                        [ri, rj],
+                        [p.mass[i], p.mass[j]],
+                        pc,
+                        h,
+                    );
                 }
-                batch.run::<D::V>();
+                batch.run_pairs::<D::V>(dt, inv_dt);
                 for l in 0..batch.len {
                     let k = batch.index[l] as usize;
-                    batch.history(l, &mut hist[k]);
-                    let (force, tangential) = batch.forces::<D::V>(l);
-                    slots[k] = PairSlot {
-                        force,
-                        moment: D::cross_vv(batch.normal(l), tangential),
-                        half_overlap: batch.aux[l],
-                    };
+                    let h = &mut hist[k];
+                    let half_overlap = batch.aux[l];
+                    if batch.overlap(l) > 0.0 {
+                        // Touching (a contact that forms now started
+                        // from a fresh history, as in `evaluate`).
+                        h.active = true;
+                        batch.history(l, h);
+                        slots[k] = PairSlot {
+                            force: batch.forces::<D::V>(l).0,
+                            moment: D::ang_from3(batch.moment(l)),
+                            half_overlap,
+                        };
+                    } else {
+                        // Apart: the contact breaks or never formed.
+                        let kin = batch.kinematics::<D::V>(l);
+                        let cf = evaluate(&kin, &batch.constants(l), h);
+                        slots[k] = PairSlot {
+                            force: cf.on_first,
+                            moment: D::cross_vv(kin.normal, cf.tangential_on_first),
+                            half_overlap,
+                        };
+                    }
                 }
             });
         let c2 = Instant::now();

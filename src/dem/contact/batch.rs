@@ -65,6 +65,15 @@ pub struct Batch {
     // Results.
     on_first: [[f64; LANES]; 3],
     tangential_on_first: [[f64; LANES]; 3],
+    /// n × F_t on the first body (2-D: the z component, at index 2).
+    moment: [[f64; LANES]; 3],
+    // Raw inputs of particle pairs (see `push_pair`).
+    separation: [[f64; LANES]; 3],
+    vel: [[[f64; LANES]; 3]; 2],
+    spin: [[[f64; LANES]; 3]; 2],
+    radius: [[f64; LANES]; 2],
+    mass: [[f64; LANES]; 2],
+    dt: f64,
 }
 
 impl Default for Batch {
@@ -93,6 +102,13 @@ impl Default for Batch {
             state: z,
             on_first: [z; 3],
             tangential_on_first: [z; 3],
+            moment: [z; 3],
+            separation: [z; 3],
+            vel: [[z; 3]; 2],
+            spin: [[z; 3]; 2],
+            radius: [z; 2],
+            mass: [z; 2],
+            dt: 0.0,
         }
     }
 }
@@ -164,6 +180,117 @@ impl Batch {
         self.len += 1;
     }
 
+    /// Add a particle pair that may touch: `separation` = x_j − x_i, the
+    /// half-step velocities and spins (as 3-vectors; 2-D spin in z), radii
+    /// and masses. The kinematics are formed in the kernel, as the pair
+    /// loop forms them for [`super::evaluate`]; a contact that is not yet
+    /// active enters with a fresh history. After [`run_pairs`](Self::run_pairs)
+    /// a lane with `overlap(l) > 0` holds the contact's result; any other
+    /// lane (the contact breaks or does not form) is for `evaluate` with
+    /// [`kinematics`](Self::kinematics).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn push_pair<V: Vector>(
+        &mut self,
+        index: u32,
+        separation: V,
+        vel: [V; 2],
+        spin: [glam::DVec3; 2],
+        radius: [f64; 2],
+        mass: [f64; 2],
+        pc: &PairConstants,
+        h: &ContactHistory<V>,
+    ) {
+        debug_assert!(!pc.adhesive());
+        let l = self.len;
+        self.index[l] = index;
+        for c in 0..V::DIM {
+            self.separation[c][l] = separation.get(c);
+            self.vel[0][c][l] = vel[0].get(c);
+            self.vel[1][c][l] = vel[1].get(c);
+        }
+        for (c, (a, b)) in spin[0]
+            .to_array()
+            .into_iter()
+            .zip(spin[1].to_array())
+            .enumerate()
+        {
+            self.spin[0][c][l] = a;
+            self.spin[1][c][l] = b;
+        }
+        self.radius[0][l] = radius[0];
+        self.radius[1][l] = radius[1];
+        self.mass[0][l] = mass[0];
+        self.mass[1][l] = mass[1];
+        self.e_star[l] = pc.e_star;
+        self.g_star[l] = pc.g_star;
+        self.friction[l] = pc.friction;
+        self.beta[l] = pc.beta;
+        let fresh = ContactHistory::default();
+        let h = if h.active { h } else { &fresh };
+        for c in 0..V::DIM {
+            self.ft[c][l] = h.tangential.ft.get(c);
+            self.axis[c][l] = h.tangential.axis.get(c);
+        }
+        self.ft_star[l] = h.tangential.ft_star;
+        self.ft_2star[l] = h.tangential.ft_2star;
+        self.normal_force[l] = h.normal_force;
+        self.state[l] = state_code(h.tangential.state);
+        self.len += 1;
+    }
+
+    /// Lane `l`'s overlap δ_n.
+    #[inline]
+    pub fn overlap(&self, l: usize) -> f64 {
+        self.overlap[l]
+    }
+
+    /// Lane `l`'s contact kinematics (as formed by the kernel).
+    #[inline]
+    pub fn kinematics<V: Vector>(&self, l: usize) -> ContactKinematics<V> {
+        ContactKinematics {
+            normal: vec_of(&self.normal, l),
+            overlap: self.overlap[l],
+            d_overlap: self.d_overlap[l],
+            d_delta_t: vec_of(&self.d_delta_t, l),
+            r_star: self.r_star[l],
+            m_star: self.m_star[l],
+            dt: self.dt,
+            inv_dt: self.inv_dt[l],
+        }
+    }
+
+    /// Lane `l`'s pair constants.
+    #[inline]
+    pub fn constants(&self, l: usize) -> PairConstants {
+        PairConstants {
+            e_star: self.e_star[l],
+            g_star: self.g_star[l],
+            friction: self.friction[l],
+            surface_energy: 0.0,
+            beta: self.beta[l],
+        }
+    }
+
+    /// Lane `l`'s n × F_t (as a 3-vector; 2-D in z).
+    #[inline]
+    pub fn moment(&self, l: usize) -> glam::DVec3 {
+        glam::DVec3::new(self.moment[0][l], self.moment[1][l], self.moment[2][l])
+    }
+
+    /// Form the kinematics of the pairs pushed with
+    /// [`push_pair`](Self::push_pair) and evaluate them, with time step
+    /// `dt` (and `inv_dt` = 1/Δt).
+    pub fn run_pairs<V: Vector>(&mut self, dt: f64, inv_dt: f64) {
+        self.dt = dt;
+        self.inv_dt = [inv_dt; LANES];
+        let path = Path::detected();
+        match V::DIM {
+            2 => self.dispatch::<2>(path, true),
+            _ => self.dispatch::<3>(path, true),
+        }
+    }
+
     /// Lane `l`'s history after [`run`](Self::run), written into `h`.
     #[inline]
     pub fn history<V: Vector>(&self, l: usize, h: &mut ContactHistory<V>) {
@@ -199,26 +326,26 @@ impl Batch {
     /// support: see [`Path::available`]).
     pub fn run_on<V: Vector>(&mut self, path: Path) {
         match V::DIM {
-            2 => self.dispatch::<2>(path),
-            _ => self.dispatch::<3>(path),
+            2 => self.dispatch::<2>(path, false),
+            _ => self.dispatch::<3>(path, false),
         }
     }
 
-    fn dispatch<const K: usize>(&mut self, path: Path) {
+    fn dispatch<const K: usize>(&mut self, path: Path, pairs: bool) {
         match path {
             #[cfg(target_arch = "x86_64")]
             Path::Avx512 => {
                 assert!(Path::Avx512.supported());
                 // SAFETY: the CPU has the features (checked above).
-                unsafe { kernel_avx512::<K>(self) }
+                unsafe { kernel_avx512::<K>(self, pairs) }
             }
             #[cfg(target_arch = "x86_64")]
             Path::Avx2 => {
                 assert!(Path::Avx2.supported());
                 // SAFETY: the CPU has the features (checked above).
-                unsafe { kernel_avx2::<K>(self) }
+                unsafe { kernel_avx2::<K>(self, pairs) }
             }
-            _ => kernel::<K>(self),
+            _ => kernel::<K>(self, pairs),
         }
     }
 }
@@ -286,14 +413,14 @@ impl Path {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-unsafe fn kernel_avx512<const K: usize>(b: &mut Batch) {
-    kernel::<K>(b)
+unsafe fn kernel_avx512<const K: usize>(b: &mut Batch, pairs: bool) {
+    kernel::<K>(b, pairs)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn kernel_avx2<const K: usize>(b: &mut Batch) {
-    kernel::<K>(b)
+unsafe fn kernel_avx2<const K: usize>(b: &mut Batch, pairs: bool) {
+    kernel::<K>(b, pairs)
 }
 
 #[inline(always)]
@@ -344,8 +471,73 @@ fn cbrt_select(x: f64) -> f64 {
     select(special, x + x, select(zero, x, y))
 }
 
+/// ω × r (glam's cross product in 3-D; (−ω r_y, ω r_x) in 2-D, ω = spin z).
 #[inline(always)]
-fn kernel<const K: usize>(b: &mut Batch) {
+fn cross_av<const K: usize>(w: &[f64; 3], r: &[f64; K]) -> [f64; K] {
+    std::array::from_fn(|c| {
+        if K == 3 {
+            match c {
+                0 => w[1] * r[2] - r[1] * w[2],
+                1 => w[2] * r[0] - r[2] * w[0],
+                _ => w[0] * r[1] - r[0] * w[1],
+            }
+        } else if c == 0 {
+            -w[2] * r[1]
+        } else {
+            w[2] * r[0]
+        }
+    })
+}
+
+#[inline(always)]
+fn kernel<const K: usize>(b: &mut Batch, pairs: bool) {
+    if pairs {
+        pair_kinematics::<K>(b);
+    }
+    law::<K>(b, pairs);
+}
+
+/// The pair loop's kinematics (world.rs) for every lane.
+#[inline(always)]
+fn pair_kinematics<const K: usize>(b: &mut Batch) {
+    let dt = b.dt;
+    for l in 0..b.len {
+        let d: [f64; K] = std::array::from_fn(|c| b.separation[c][l]);
+        let (ri, rj) = (b.radius[0][l], b.radius[1][l]);
+        let dist2 = dot(&d, &d);
+        let reach = ri + rj;
+        let dist = dist2.sqrt();
+        let overlap = reach - dist;
+        let half_overlap = 0.5 * overlap;
+        let inv_dist = 1.0 / dist;
+        let n: [f64; K] = std::array::from_fn(|c| d[c] * inv_dist);
+        let (li, lj) = (ri - half_overlap, rj - half_overlap);
+        let arm_i: [f64; K] = std::array::from_fn(|c| n[c] * li);
+        let arm_j: [f64; K] = std::array::from_fn(|c| n[c] * (-lj));
+        let wi: [f64; 3] = std::array::from_fn(|c| b.spin[0][c][l]);
+        let wj: [f64; 3] = std::array::from_fn(|c| b.spin[1][c][l]);
+        let ci = cross_av(&wi, &arm_i);
+        let cj = cross_av(&wj, &arm_j);
+        let vrel: [f64; K] =
+            std::array::from_fn(|c| (b.vel[0][c][l] + ci[c]) - (b.vel[1][c][l] + cj[c]));
+        let vn = dot(&vrel, &n);
+        let (mi, mj) = (b.mass[0][l], b.mass[1][l]);
+        let inv = 1.0 / (reach * (mi + mj));
+        for c in 0..K {
+            b.normal[c][l] = n[c];
+            b.d_delta_t[c][l] = (vrel[c] - n[c] * vn) * dt;
+        }
+        b.overlap[l] = overlap;
+        b.aux[l] = half_overlap;
+        b.d_overlap[l] = vn * dt;
+        b.r_star[l] = ri * rj * (mi + mj) * inv;
+        b.m_star[l] = mi * mj * reach * inv;
+    }
+}
+
+/// The law for every lane.
+#[inline(always)]
+fn law<const K: usize>(b: &mut Batch, pairs: bool) {
     for l in 0..b.len {
         let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
         let dd: [f64; K] = std::array::from_fn(|c| b.d_delta_t[c][l]);
@@ -419,11 +611,10 @@ fn kernel<const K: usize>(b: &mut Batch) {
         let no_slip = (dfn > 0.0) & (d2 * (k0 * k0) < mu_dfn * mu_dfn);
         let unloading = state1 == UNLOADING;
         let u = select(unloading, ft_star - f, f - ft_2star);
-        let t3 = select(
-            state1 == LOADING,
-            1.0 - (f + mu_dfn) / mu_fn,
-            1.0 - (u + 2.0 * mu_dfn) / (2.0 * mu_fn),
-        );
+        let loading1 = state1 == LOADING;
+        let num = select(loading1, f + mu_dfn, u + 2.0 * mu_dfn);
+        let den = select(loading1, mu_fn, 2.0 * mu_fn);
+        let t3 = 1.0 - num / den;
         let theta = select(no_slip, 1.0, cbrt_select(t3.clamp(0.0, 1.0)));
         let kt = k0 * theta;
         let sign = select(unloading, -1.0, 1.0);
@@ -468,6 +659,17 @@ fn kernel<const K: usize>(b: &mut Batch) {
             let t = -(b.ft[c][l] + t_d);
             b.tangential_on_first[c][l] = t;
             b.on_first[c][l] = n[c] * push + t;
+        }
+        if pairs {
+            // n × F_t, as glam's cross product (2-D: the z component).
+            let t = |c: usize| b.tangential_on_first[c][l];
+            if K == 3 {
+                b.moment[0][l] = n[1] * t(2) - t(1) * n[2];
+                b.moment[1][l] = n[2] * t(0) - t(2) * n[0];
+                b.moment[2][l] = n[0] * t(1) - t(0) * n[1];
+            } else {
+                b.moment[2][l] = n[0] * t(1) - n[K - 1] * t(0);
+            }
         }
     }
 }
