@@ -23,7 +23,7 @@ use crate::case::{Case, Dimension, WallShape};
 use crate::cfd::GasPhase;
 use crate::cfd::solver::StepReport;
 use crate::dem::contact::batch::{Batch, LANES};
-use crate::dem::contact::{ContactKinematics, evaluate};
+use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::PairTable;
 use crate::dem::neighbour::{NeighbourList, reserve_total};
@@ -417,41 +417,73 @@ impl<D: Dim> Stepper<D> {
         let walls = &w.walls;
         let t_mid = t - 0.5 * dt;
         nl.walls
-            .par_iter()
-            .zip(nl.wall_hist.par_iter_mut())
-            .zip(self.wall_slots.par_iter_mut())
-            .with_min_len(PARALLEL_MIN)
-            .for_each(|((q, h), slot)| {
-                let i = q.particle as usize;
-                let wall = &walls[q.wall as usize];
-                let r = p.radius[i];
-                let prox = wall.proximity(p.pos[i], t);
-                if !wall.present(t) || (!h.active && prox.distance > r) {
-                    *h = Default::default();
-                    *slot = WallSlot::default();
-                    return;
+            .par_chunks(LANES)
+            .zip(nl.wall_hist.par_chunks_mut(LANES))
+            .zip(self.wall_slots.par_chunks_mut(LANES))
+            .with_min_len(PARALLEL_MIN / LANES)
+            .for_each_init(Batch::default, |batch, ((cands, hist), slots)| {
+                batch.len = 0;
+                for (k, ((q, h), slot)) in cands
+                    .iter()
+                    .zip(hist.iter_mut())
+                    .zip(slots.iter_mut())
+                    .enumerate()
+                {
+                    let i = q.particle as usize;
+                    let wall = &walls[q.wall as usize];
+                    let r = p.radius[i];
+                    let prox = wall.proximity(p.pos[i], t);
+                    if !wall.present(t) || (!h.active && prox.distance > r) {
+                        *h = Default::default();
+                        *slot = WallSlot::default();
+                        continue;
+                    }
+                    let overlap = r - prox.distance;
+                    let n = prox.normal;
+                    let lever = prox.distance;
+                    let vc =
+                        p.vel[i] + D::cross_av(p.omega[i], n * lever) - wall.velocity_at(t_mid);
+                    let vt = vc - n * vc.dot(n);
+                    let kin = ContactKinematics {
+                        normal: n,
+                        overlap,
+                        d_overlap: vc.dot(n) * dt,
+                        d_delta_t: vt * dt,
+                        r_star: r,
+                        m_star: p.mass[i],
+                        dt,
+                        inv_dt,
+                    };
+                    let pc = table.particle_wall(p.material[i] as usize, wall.material);
+                    if overlap > 0.0 && !pc.adhesive() {
+                        // Touching, not adhesive: to the batch (a contact
+                        // that forms now starts from a fresh history, as
+                        // in `evaluate`).
+                        if !h.active {
+                            *h = ContactHistory {
+                                active: true,
+                                ..Default::default()
+                            };
+                        }
+                        batch.push(k as u32, lever, &kin, pc, h);
+                        continue;
+                    }
+                    let cf = evaluate(&kin, pc, h);
+                    *slot = WallSlot {
+                        force: cf.on_first,
+                        torque: D::cross_vv(n * lever, cf.tangential_on_first),
+                    };
                 }
-                let overlap = r - prox.distance;
-                let n = prox.normal;
-                let lever = prox.distance;
-                let vc = p.vel[i] + D::cross_av(p.omega[i], n * lever) - wall.velocity_at(t_mid);
-                let vt = vc - n * vc.dot(n);
-                let kin = ContactKinematics {
-                    normal: n,
-                    overlap,
-                    d_overlap: vc.dot(n) * dt,
-                    d_delta_t: vt * dt,
-                    r_star: r,
-                    m_star: p.mass[i],
-                    dt,
-                    inv_dt,
-                };
-                let pc = table.particle_wall(p.material[i] as usize, wall.material);
-                let cf = evaluate(&kin, pc, h);
-                *slot = WallSlot {
-                    force: cf.on_first,
-                    torque: D::cross_vv(n * lever, cf.tangential_on_first),
-                };
+                batch.run::<D::V>();
+                for l in 0..batch.len {
+                    let k = batch.index[l] as usize;
+                    batch.history(l, &mut hist[k]);
+                    let (force, tangential) = batch.forces::<D::V>(l);
+                    slots[k] = WallSlot {
+                        force,
+                        torque: D::cross_vv(batch.normal::<D::V>(l) * batch.aux[l], tangential),
+                    };
+                }
             });
         let c3 = Instant::now();
         self.timings.wall_forces += c3 - c2;
