@@ -113,24 +113,24 @@ impl Default for Batch {
     }
 }
 
+/// The state as a lane value 0, 1, 2 (its discriminant; no branch, the
+/// states of neighbouring contacts are unrelated).
+#[inline(always)]
 fn state_code(s: TangentialState) -> f64 {
-    match s {
-        TangentialState::Loading => LOADING,
-        TangentialState::Unloading => UNLOADING,
-        TangentialState::Reloading => RELOADING,
-    }
+    s as u8 as f64
 }
 
+#[inline(always)]
 fn state_of(code: f64) -> TangentialState {
-    if code == UNLOADING {
-        TangentialState::Unloading
-    } else if code == RELOADING {
-        TangentialState::Reloading
-    } else {
-        TangentialState::Loading
-    }
+    const STATES: [TangentialState; 3] = [
+        TangentialState::Loading,
+        TangentialState::Unloading,
+        TangentialState::Reloading,
+    ];
+    STATES[(code as usize).min(2)]
 }
 
+#[inline(always)]
 fn vec_of<V: Vector>(a: &[[f64; LANES]; 3], l: usize) -> V {
     let mut v = V::ZERO;
     for (c, row) in a.iter().enumerate().take(V::DIM) {

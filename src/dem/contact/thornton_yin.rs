@@ -29,11 +29,11 @@ use serde::{Deserialize, Serialize};
 pub enum TangentialState {
     /// Virgin or monotonic loading (also: after sliding).
     #[default]
-    Loading,
+    Loading = 0,
     /// After a reversal from loading (or from reloading).
-    Unloading,
+    Unloading = 1,
     /// After a reversal from unloading.
-    Reloading,
+    Reloading = 2,
 }
 
 /// Per-contact tangential history (MercuryDPM-style typed history).
