@@ -555,17 +555,17 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
         for c in 0..K {
             ft[c] = select(m2 > 0.0, select(p2 > 0.0, p[c] * s, 0.0), ft[c]);
         }
-        // ... and the axis, unless advance redefines it.
+        // ... and the axis, unless advance redefines it: rotated into the
+        // tangent plane (rotate_axis) when `turn`, then, in loading, the
+        // force's or else the increment's direction (advance). Each is
+        // v (1/√(v·v)) and at most one of them survives, so one
+        // normalisation serves both.
         let ft_zero = ft.iter().fold(true, |z, &v| z & (v == 0.0));
         let axis_zero = axis.iter().fold(true, |z, &v| z & (v == 0.0));
         let turn = ((state0 != LOADING) | ft_zero) & !axis_zero;
         let an = dot(&axis, &n);
         let a: [f64; K] = std::array::from_fn(|c| axis[c] - n[c] * an);
         let a2 = dot(&a, &a);
-        let inv_a = 1.0 / a2.sqrt();
-        for c in 0..K {
-            axis[c] = select(turn, select(a2 > 0.0, a[c] * inv_a, 0.0), axis[c]);
-        }
 
         // Hertz.
         let normal = hertz::hertz(b.e_star[l], b.r_star[l], b.overlap[l]);
@@ -583,15 +583,14 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
         let d2 = dot(&dd, &dd);
         let loading = state0 == LOADING;
         let m2 = dot(&ft, &ft);
-        let inv_m = 1.0 / m2.sqrt();
-        let inv_d = 1.0 / d2.sqrt();
+        let from_force = m2 > 0.0;
+        let fresh = loading & (from_force | (d2 > 0.0));
+        let q = select(fresh, select(from_force, m2, d2), a2);
+        let inv = 1.0 / q.sqrt();
         for c in 0..K {
-            let fresh = select(
-                m2 > 0.0,
-                ft[c] * inv_m,
-                select(d2 > 0.0, dd[c] * inv_d, axis[c]),
-            );
-            axis[c] = select(loading, fresh, axis[c]);
+            let v = select(fresh, select(from_force, ft[c], dd[c]), a[c]);
+            let rotated = select(turn, select(a2 > 0.0, v * inv, 0.0), axis[c]);
+            axis[c] = select(fresh, v * inv, rotated);
         }
         let f = dot(&ft, &axis);
         let ds = dot(&dd, &axis);
