@@ -100,7 +100,7 @@ fn step_loop_does_not_allocate() {
         // that the lists are rebuilt within the window.
         let mut w = World::<Dim3>::from_case(&case).unwrap();
         for v in &mut w.particles.vel {
-            *v = *v * 20.0;
+            *v *= 20.0;
         }
         let (n, rebuilds) = allocations_in_steps(&mut w, threads, 200, 3000, None);
         assert_eq!(n, 0, "falling box, {threads} thread(s): {n} allocations");
