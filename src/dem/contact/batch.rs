@@ -786,6 +786,8 @@ mod tests {
     /// histories the kernel wrote are fed back in).
     fn matches_evaluate<V: Vector>() {
         let mut r = Rng(0x5eed);
+        // Branches seen: [loading, unloading, reloading, sliding, no friction].
+        let mut seen = [0usize; 5];
         for path in Path::available() {
             for _ in 0..200 {
                 let mut cases: Vec<_> = (0..LANES - 3).map(|_| case::<V>(&mut r)).collect();
@@ -804,6 +806,12 @@ mod tests {
                         assert!(same(&got, &want), "{path:?}: {got:?} != {want:?}");
                         assert_eq!(bits(on_first), bits(cf.on_first), "{path:?}");
                         assert_eq!(bits(tangential), bits(cf.tangential_on_first), "{path:?}");
+                        seen[want.tangential.state as usize] += 1;
+                        let limit = pc.friction * want.normal_force;
+                        seen[3] += usize::from(
+                            limit > 0.0 && want.tangential.ft.length() >= limit * (1.0 - 1e-12),
+                        );
+                        seen[4] += usize::from(pc.friction == 0.0);
                         *h = want;
                         // Next step: a new increment, the overlap changes.
                         let (k2, _, _) = case::<V>(&mut r);
@@ -813,6 +821,7 @@ mod tests {
                 }
             }
         }
+        assert!(seen.iter().all(|&c| c > 100), "branches seen: {seen:?}");
     }
 
     #[test]
