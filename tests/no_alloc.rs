@@ -5,7 +5,9 @@
 //! 2-D, on one and two threads — after a warm-up in which the buffers reach
 //! their working sizes.
 //!
-//! One test only in this binary: the allocator counts every thread.
+//! One test only in this binary: the allocator counts every thread. The
+//! counting allocator is the dozen lines below rather than a crate
+//! (`stats_alloc`, `dhat`): all it needs is a switch and a counter.
 
 mod common;
 
