@@ -595,3 +595,87 @@ impl<D: Dim> Stepper<D> {
         self.integrate(w)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::BenchConfig;
+    use crate::dem::contact::batch::Path;
+    use crate::dem::dim::Dim3;
+    use glam::DVec3;
+
+    /// The pair loop's batch path (kinematics formed in the kernel) gives
+    /// bitwise what `pair_kinematics` + `evaluate` give, for every candidate
+    /// pair of a flowing lattice (contacts loading, unloading, forming and
+    /// breaking, pairs apart), with every kernel variant the CPU has.
+    #[test]
+    fn batched_pairs_match_evaluate_bitwise() {
+        let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
+        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut stepper = Stepper::new();
+        let mut checked = [0usize; 2];
+        for step in 0..60 {
+            stepper.step(&mut w).unwrap();
+            if step % 10 != 9 {
+                continue;
+            }
+            let (p, nl) = (&w.particles, &w.neighbours);
+            let (dt, inv_dt) = (w.dt, 1.0 / w.dt);
+            for path in Path::available() {
+                for (pairs, hist) in nl.pairs.chunks(LANES).zip(nl.pair_hist.chunks(LANES)) {
+                    let mut b = Batch::default();
+                    for (k, (q, h)) in pairs.iter().zip(hist).enumerate() {
+                        let (i, j) = (q.first as usize, q.second as usize);
+                        let d = separation(&w.periodic, p.pos[i], p.pos[j]);
+                        let pc = w.table.particle_particle(0, 0);
+                        b.push_pair(
+                            k as u32,
+                            d,
+                            [p.vel[i], p.vel[j]],
+                            [p.omega[i], p.omega[j]],
+                            [p.radius[i], p.radius[j]],
+                            [p.mass[i], p.mass[j]],
+                            pc,
+                            h,
+                        );
+                    }
+                    b.run_pairs_on::<DVec3>(dt, inv_dt, path);
+                    for l in 0..b.len {
+                        let q = &pairs[l];
+                        let (i, j) = (q.first as usize, q.second as usize);
+                        let d = separation(&w.periodic, p.pos[i], p.pos[j]);
+                        let kin = pair_kinematics::<Dim3>(p, i, j, d, dt, inv_dt);
+                        let pc = w.table.particle_particle(0, 0);
+                        let mut want = hist[l];
+                        let cf = evaluate(&kin, pc, &mut want);
+                        assert_eq!(b.aux[l].to_bits(), (0.5 * kin.overlap).to_bits());
+                        assert_eq!(b.overlap(l).to_bits(), kin.overlap.to_bits());
+                        if kin.overlap > 0.0 {
+                            let mut got = hist[l];
+                            got.active = true;
+                            b.history(l, &mut got);
+                            // Debug prints every f64 exactly (and −0 as −0).
+                            assert_eq!(format!("{got:?}"), format!("{want:?}"), "{path:?}");
+                            let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+                            let (force, _) = b.forces::<DVec3>(l);
+                            assert_eq!(bits(force), bits(cf.on_first), "{path:?}");
+                            let moment = Dim3::cross_vv(kin.normal, cf.tangential_on_first);
+                            assert_eq!(bits(b.moment(l)), bits(moment), "{path:?}");
+                            checked[0] += 1;
+                        } else {
+                            let k2 = b.kinematics::<DVec3>(l);
+                            assert_eq!(k2.normal, kin.normal);
+                            assert_eq!(k2.d_delta_t, kin.d_delta_t);
+                            assert_eq!(k2.d_overlap.to_bits(), kin.d_overlap.to_bits());
+                            checked[1] += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            checked.iter().all(|&c| c > 100),
+            "touching / apart: {checked:?}"
+        );
+    }
+}

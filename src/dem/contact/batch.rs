@@ -6,15 +6,20 @@
 //! branches (loading, unloading, reloading, the friction cap, the no-slip
 //! test, the axis update) depend on each contact's history and are hard to
 //! predict, and nearly every contact needs a cube root. Here the caller
-//! collects the contacts that touch (overlap > 0, history already active)
-//! into a [`Batch`] and [`Batch::run`] evaluates every branch for all lanes
-//! and picks the result with selects. Each lane performs exactly the
+//! collects contacts into a [`Batch`] and the kernel evaluates every branch
+//! for all lanes and picks the result with selects: [`Batch::push`] +
+//! [`Batch::run`] take touching contacts whose kinematics the caller formed
+//! (the wall loop); [`Batch::push_pair`] + [`Batch::run_pairs`] take
+//! particle pairs that may touch and form their kinematics in the kernel
+//! too (the pair loop), leaving the lanes that turn out apart to
+//! `evaluate`. Each lane performs exactly the
 //! floating-point operations `evaluate` performs for that contact, in the
 //! same order (IEEE add, multiply, divide and square root are correctly
 //! rounded, and Rust never fuses a multiply and an add on its own), so the
 //! forces and histories are bitwise those of `evaluate`, whatever the
-//! vector width. Adhesive (JKR) contacts, contacts that form or break this
-//! step and contacts that do not touch stay with the caller and `evaluate`.
+//! vector width. Adhesive (JKR) contacts and contacts that do not touch
+//! (they break, or never formed) are left to `evaluate`; a contact that
+//! forms enters with the fresh history `evaluate` would give it.
 //!
 //! The kernel is compiled three times — for AVX-512, for AVX2 and for the
 //! baseline target — and the widest the CPU supports is chosen at run time
@@ -282,9 +287,14 @@ impl Batch {
     /// [`push_pair`](Self::push_pair) and evaluate them, with time step
     /// `dt` (and `inv_dt` = 1/Δt).
     pub fn run_pairs<V: Vector>(&mut self, dt: f64, inv_dt: f64) {
+        self.run_pairs_on::<V>(dt, inv_dt, Path::detected());
+    }
+
+    /// [`run_pairs`](Self::run_pairs) with the given kernel (which the CPU
+    /// must support: see [`Path::available`]).
+    pub fn run_pairs_on<V: Vector>(&mut self, dt: f64, inv_dt: f64, path: Path) {
         self.dt = dt;
         self.inv_dt = [inv_dt; LANES];
-        let path = Path::detected();
         match V::DIM {
             2 => self.dispatch::<2>(path, true),
             _ => self.dispatch::<3>(path, true),
