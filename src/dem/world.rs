@@ -22,10 +22,11 @@
 use crate::case::{Case, Dimension, WallShape};
 use crate::cfd::GasPhase;
 use crate::cfd::solver::StepReport;
-use crate::dem::contact::{ContactKinematics, evaluate};
+use crate::dem::contact::batch::{Batch, LANES};
+use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::PairTable;
-use crate::dem::neighbour::NeighbourList;
+use crate::dem::neighbour::{NeighbourList, reserve_total};
 use crate::dem::particles::Particles;
 use crate::dem::timestep::case_rayleigh_step;
 use crate::geometry::periodic::{PeriodicAxis, separation};
@@ -260,6 +261,45 @@ struct WallSlot<D: Dim> {
     torque: D::A,
 }
 
+/// Kinematics of the pair (i, j) with separation `d` = x_j − x_i: the unit
+/// normal, overlap, and the normal and tangential surface increments over
+/// the last step from the half-step velocities. [`Batch`] forms the same
+/// for the pairs it takes, operation for operation.
+#[inline]
+fn pair_kinematics<D: Dim>(
+    p: &Particles<D>,
+    i: usize,
+    j: usize,
+    d: D::V,
+    dt: f64,
+    inv_dt: f64,
+) -> ContactKinematics<D::V> {
+    let (ri, rj) = (p.radius[i], p.radius[j]);
+    let reach = ri + rj;
+    let dist = d.length_squared().sqrt();
+    let overlap = reach - dist;
+    let half_overlap = 0.5 * overlap;
+    let n = d * (1.0 / dist);
+    let (li, lj) = (ri - half_overlap, rj - half_overlap);
+    let vci = p.vel[i] + D::cross_av(p.omega[i], n * li);
+    let vcj = p.vel[j] + D::cross_av(p.omega[j], n * (-lj));
+    let vrel = vci - vcj;
+    let vt = vrel - n * vrel.dot(n);
+    let (mi, mj) = (p.mass[i], p.mass[j]);
+    // R* = ri rj/(ri + rj) and m* = mi mj/(mi + mj) with one division.
+    let inv = 1.0 / (reach * (mi + mj));
+    ContactKinematics {
+        normal: n,
+        overlap,
+        d_overlap: vrel.dot(n) * dt,
+        d_delta_t: vt * dt,
+        r_star: ri * rj * (mi + mj) * inv,
+        m_star: mi * mj * reach * inv,
+        dt,
+        inv_dt,
+    }
+}
+
 /// Advances a [`World`]; owns only scratch memory and timers.
 #[derive(Debug, Default)]
 pub struct Stepper<D: Dim> {
@@ -290,6 +330,8 @@ impl<D: Dim> Stepper<D> {
             w.neighbours.rebuild(&w.particles, &w.walls, t, &w.periodic);
         }
         let nl = &mut w.neighbours;
+        reserve_total(&mut self.pair_slots, nl.pairs.len());
+        reserve_total(&mut self.wall_slots, nl.walls.len());
         self.pair_slots.resize(nl.pairs.len(), PairSlot::default());
         self.wall_slots.resize(nl.walls.len(), WallSlot::default());
         let c1 = Instant::now();
@@ -299,49 +341,75 @@ impl<D: Dim> Stepper<D> {
         let table = &w.table;
         let periodic = &w.periodic;
         nl.pairs
-            .par_iter()
-            .zip(nl.pair_hist.par_iter_mut())
-            .zip(self.pair_slots.par_iter_mut())
-            .with_min_len(PARALLEL_MIN)
-            .for_each(|((q, h), slot)| {
-                let (i, j) = (q.first as usize, q.second as usize);
-                let d = separation(periodic, p.pos[i], p.pos[j]);
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let dist2 = d.length_squared();
-                let reach = ri + rj;
-                if !h.active && dist2 > reach * reach {
-                    *slot = PairSlot::default();
-                    return;
+            .par_chunks(LANES)
+            .zip(nl.pair_hist.par_chunks_mut(LANES))
+            .zip(self.pair_slots.par_chunks_mut(LANES))
+            .with_min_len(PARALLEL_MIN / LANES)
+            .for_each_init(Batch::default, |batch, ((pairs, hist), slots)| {
+                batch.len = 0;
+                for (k, ((q, h), slot)) in pairs
+                    .iter()
+                    .zip(hist.iter_mut())
+                    .zip(slots.iter_mut())
+                    .enumerate()
+                {
+                    let (i, j) = (q.first as usize, q.second as usize);
+                    let d = separation(periodic, p.pos[i], p.pos[j]);
+                    let (ri, rj) = (p.radius[i], p.radius[j]);
+                    let reach = ri + rj;
+                    if !h.active && d.length_squared() > reach * reach {
+                        *slot = PairSlot::default();
+                        continue;
+                    }
+                    let pc =
+                        table.particle_particle(p.material[i] as usize, p.material[j] as usize);
+                    if pc.adhesive() {
+                        let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
+                        let cf = evaluate(&kin, pc, h);
+                        *slot = PairSlot {
+                            force: cf.on_first,
+                            moment: D::cross_vv(kin.normal, cf.tangential_on_first),
+                            half_overlap: 0.5 * kin.overlap,
+                        };
+                        continue;
+                    }
+                    batch.push_pair(
+                        k as u32,
+                        d,
+                        [p.vel[i], p.vel[j]],
+                        [D::ang_to3(p.omega[i]), D::ang_to3(p.omega[j])],
+                        [ri, rj],
+                        [p.mass[i], p.mass[j]],
+                        pc,
+                        h,
+                    );
                 }
-                let dist = dist2.sqrt();
-                let overlap = reach - dist;
-                let half_overlap = 0.5 * overlap;
-                let n = d * (1.0 / dist);
-                let (li, lj) = (ri - half_overlap, rj - half_overlap);
-                let vci = p.vel[i] + D::cross_av(p.omega[i], n * li);
-                let vcj = p.vel[j] + D::cross_av(p.omega[j], n * (-lj));
-                let vrel = vci - vcj;
-                let vt = vrel - n * vrel.dot(n);
-                let (mi, mj) = (p.mass[i], p.mass[j]);
-                // R* = ri rj/(ri + rj) and m* = mi mj/(mi + mj) with one division.
-                let inv = 1.0 / (reach * (mi + mj));
-                let kin = ContactKinematics {
-                    normal: n,
-                    overlap,
-                    d_overlap: vrel.dot(n) * dt,
-                    d_delta_t: vt * dt,
-                    r_star: ri * rj * (mi + mj) * inv,
-                    m_star: mi * mj * reach * inv,
-                    dt,
-                    inv_dt,
-                };
-                let pc = table.particle_particle(p.material[i] as usize, p.material[j] as usize);
-                let cf = evaluate(&kin, pc, h);
-                *slot = PairSlot {
-                    force: cf.on_first,
-                    moment: D::cross_vv(n, cf.tangential_on_first),
-                    half_overlap,
-                };
+                batch.run_pairs::<D::V>(dt, inv_dt);
+                for l in 0..batch.len {
+                    let k = batch.index[l] as usize;
+                    let h = &mut hist[k];
+                    let half_overlap = batch.aux[l];
+                    if batch.overlap(l) > 0.0 {
+                        // Touching (a contact that forms now started
+                        // from a fresh history, as in `evaluate`).
+                        h.active = true;
+                        batch.history(l, h);
+                        slots[k] = PairSlot {
+                            force: batch.forces::<D::V>(l).0,
+                            moment: D::ang_from3(batch.moment(l)),
+                            half_overlap,
+                        };
+                    } else {
+                        // Apart: the contact breaks or never formed.
+                        let kin = batch.kinematics::<D::V>(l);
+                        let cf = evaluate(&kin, &batch.constants(l), h);
+                        slots[k] = PairSlot {
+                            force: cf.on_first,
+                            moment: D::cross_vv(kin.normal, cf.tangential_on_first),
+                            half_overlap,
+                        };
+                    }
+                }
             });
         let c2 = Instant::now();
         self.timings.pair_forces += c2 - c1;
@@ -349,41 +417,73 @@ impl<D: Dim> Stepper<D> {
         let walls = &w.walls;
         let t_mid = t - 0.5 * dt;
         nl.walls
-            .par_iter()
-            .zip(nl.wall_hist.par_iter_mut())
-            .zip(self.wall_slots.par_iter_mut())
-            .with_min_len(PARALLEL_MIN)
-            .for_each(|((q, h), slot)| {
-                let i = q.particle as usize;
-                let wall = &walls[q.wall as usize];
-                let r = p.radius[i];
-                let prox = wall.proximity(p.pos[i], t);
-                if !wall.present(t) || (!h.active && prox.distance > r) {
-                    *h = Default::default();
-                    *slot = WallSlot::default();
-                    return;
+            .par_chunks(LANES)
+            .zip(nl.wall_hist.par_chunks_mut(LANES))
+            .zip(self.wall_slots.par_chunks_mut(LANES))
+            .with_min_len(PARALLEL_MIN / LANES)
+            .for_each_init(Batch::default, |batch, ((cands, hist), slots)| {
+                batch.len = 0;
+                for (k, ((q, h), slot)) in cands
+                    .iter()
+                    .zip(hist.iter_mut())
+                    .zip(slots.iter_mut())
+                    .enumerate()
+                {
+                    let i = q.particle as usize;
+                    let wall = &walls[q.wall as usize];
+                    let r = p.radius[i];
+                    let prox = wall.proximity(p.pos[i], t);
+                    if !wall.present(t) || (!h.active && prox.distance > r) {
+                        *h = Default::default();
+                        *slot = WallSlot::default();
+                        continue;
+                    }
+                    let overlap = r - prox.distance;
+                    let n = prox.normal;
+                    let lever = prox.distance;
+                    let vc =
+                        p.vel[i] + D::cross_av(p.omega[i], n * lever) - wall.velocity_at(t_mid);
+                    let vt = vc - n * vc.dot(n);
+                    let kin = ContactKinematics {
+                        normal: n,
+                        overlap,
+                        d_overlap: vc.dot(n) * dt,
+                        d_delta_t: vt * dt,
+                        r_star: r,
+                        m_star: p.mass[i],
+                        dt,
+                        inv_dt,
+                    };
+                    let pc = table.particle_wall(p.material[i] as usize, wall.material);
+                    if overlap > 0.0 && !pc.adhesive() {
+                        // Touching, not adhesive: to the batch (a contact
+                        // that forms now starts from a fresh history, as
+                        // in `evaluate`).
+                        if !h.active {
+                            *h = ContactHistory {
+                                active: true,
+                                ..Default::default()
+                            };
+                        }
+                        batch.push(k as u32, lever, &kin, pc, h);
+                        continue;
+                    }
+                    let cf = evaluate(&kin, pc, h);
+                    *slot = WallSlot {
+                        force: cf.on_first,
+                        torque: D::cross_vv(n * lever, cf.tangential_on_first),
+                    };
                 }
-                let overlap = r - prox.distance;
-                let n = prox.normal;
-                let lever = prox.distance;
-                let vc = p.vel[i] + D::cross_av(p.omega[i], n * lever) - wall.velocity_at(t_mid);
-                let vt = vc - n * vc.dot(n);
-                let kin = ContactKinematics {
-                    normal: n,
-                    overlap,
-                    d_overlap: vc.dot(n) * dt,
-                    d_delta_t: vt * dt,
-                    r_star: r,
-                    m_star: p.mass[i],
-                    dt,
-                    inv_dt,
-                };
-                let pc = table.particle_wall(p.material[i] as usize, wall.material);
-                let cf = evaluate(&kin, pc, h);
-                *slot = WallSlot {
-                    force: cf.on_first,
-                    torque: D::cross_vv(n * lever, cf.tangential_on_first),
-                };
+                batch.run::<D::V>();
+                for l in 0..batch.len {
+                    let k = batch.index[l] as usize;
+                    batch.history(l, &mut hist[k]);
+                    let (force, tangential) = batch.forces::<D::V>(l);
+                    slots[k] = WallSlot {
+                        force,
+                        torque: D::cross_vv(batch.normal::<D::V>(l) * batch.aux[l], tangential),
+                    };
+                }
             });
         let c3 = Instant::now();
         self.timings.wall_forces += c3 - c2;
@@ -493,5 +593,89 @@ impl<D: Dim> Stepper<D> {
         self.compute_forces(w);
         self.couple_gas(w);
         self.integrate(w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::BenchConfig;
+    use crate::dem::contact::batch::Path;
+    use crate::dem::dim::Dim3;
+    use glam::DVec3;
+
+    /// The pair loop's batch path (kinematics formed in the kernel) gives
+    /// bitwise what `pair_kinematics` + `evaluate` give, for every candidate
+    /// pair of a flowing lattice (contacts loading, unloading, forming and
+    /// breaking, pairs apart), with every kernel variant the CPU has.
+    #[test]
+    fn batched_pairs_match_evaluate_bitwise() {
+        let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
+        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut stepper = Stepper::new();
+        let mut checked = [0usize; 2];
+        for step in 0..60 {
+            stepper.step(&mut w).unwrap();
+            if step % 10 != 9 {
+                continue;
+            }
+            let (p, nl) = (&w.particles, &w.neighbours);
+            let (dt, inv_dt) = (w.dt, 1.0 / w.dt);
+            for path in Path::available() {
+                for (pairs, hist) in nl.pairs.chunks(LANES).zip(nl.pair_hist.chunks(LANES)) {
+                    let mut b = Batch::default();
+                    for (k, (q, h)) in pairs.iter().zip(hist).enumerate() {
+                        let (i, j) = (q.first as usize, q.second as usize);
+                        let d = separation(&w.periodic, p.pos[i], p.pos[j]);
+                        let pc = w.table.particle_particle(0, 0);
+                        b.push_pair(
+                            k as u32,
+                            d,
+                            [p.vel[i], p.vel[j]],
+                            [p.omega[i], p.omega[j]],
+                            [p.radius[i], p.radius[j]],
+                            [p.mass[i], p.mass[j]],
+                            pc,
+                            h,
+                        );
+                    }
+                    b.run_pairs_on::<DVec3>(dt, inv_dt, path);
+                    for l in 0..b.len {
+                        let q = &pairs[l];
+                        let (i, j) = (q.first as usize, q.second as usize);
+                        let d = separation(&w.periodic, p.pos[i], p.pos[j]);
+                        let kin = pair_kinematics::<Dim3>(p, i, j, d, dt, inv_dt);
+                        let pc = w.table.particle_particle(0, 0);
+                        let mut want = hist[l];
+                        let cf = evaluate(&kin, pc, &mut want);
+                        assert_eq!(b.aux[l].to_bits(), (0.5 * kin.overlap).to_bits());
+                        assert_eq!(b.overlap(l).to_bits(), kin.overlap.to_bits());
+                        if kin.overlap > 0.0 {
+                            let mut got = hist[l];
+                            got.active = true;
+                            b.history(l, &mut got);
+                            // Debug prints every f64 exactly (and −0 as −0).
+                            assert_eq!(format!("{got:?}"), format!("{want:?}"), "{path:?}");
+                            let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+                            let (force, _) = b.forces::<DVec3>(l);
+                            assert_eq!(bits(force), bits(cf.on_first), "{path:?}");
+                            let moment = Dim3::cross_vv(kin.normal, cf.tangential_on_first);
+                            assert_eq!(bits(b.moment(l)), bits(moment), "{path:?}");
+                            checked[0] += 1;
+                        } else {
+                            let k2 = b.kinematics::<DVec3>(l);
+                            assert_eq!(k2.normal, kin.normal);
+                            assert_eq!(k2.d_delta_t, kin.d_delta_t);
+                            assert_eq!(k2.d_overlap.to_bits(), kin.d_overlap.to_bits());
+                            checked[1] += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            checked.iter().all(|&c| c > 100),
+            "touching / apart: {checked:?}"
+        );
     }
 }
