@@ -248,7 +248,9 @@ fn critical_velocity_is_fitted_per_group() {
     fs::write(
         &f,
         "base = \"tiny.toml\"\n[[axes]]\npath = \"air.enabled\"\nvalues = [false, true]\n\
-         [[axes]]\npath = \"shoe.velocity\"\nvalues = [0.02, 0.06, 0.1, 0.2, 0.4]\n",
+         [[axes]]\npath = \"shoe.velocity\"\nvalues = [0.02, 0.06, 0.1, 0.2, 0.4]\n\
+         [[plots]]\nx = \"shoe.velocity\"\ny = \"mean_mass_flow_kg_s\"\nlog_x = true\n\
+         [[plots]]\nx = \"shoe_speed_m_s\"\ny = \"no_such_key\"\n",
     )
     .unwrap();
     let plan = sweep::load(&f).unwrap();
@@ -302,4 +304,23 @@ fn critical_velocity_is_fitted_per_group() {
     assert!(out.join("plots/mean_flow_vs_shoe_speed.png").is_file());
     let plot = fs::read_to_string(out.join("plots/fill_ratio_vs_shoe_speed.csv")).unwrap();
     assert!(plot.contains("v_c = 0.05"), "{plot}");
+    // The requested plot: M̄ against the shoe speed, one series per air
+    // setting with its five points; a key no run has gives no plot.
+    let req =
+        fs::read_to_string(out.join("plots/mean_mass_flow_kg_s_vs_shoe.velocity.csv")).unwrap();
+    for air in ["false", "true"] {
+        let n = req
+            .lines()
+            .filter(|l| {
+                l.starts_with(&format!("\"air.enabled = {air}\""))
+                    || l.starts_with(&format!("air.enabled = {air},"))
+            })
+            .count();
+        assert_eq!(n, 5, "{req}");
+    }
+    assert!(
+        out.join("plots/mean_mass_flow_kg_s_vs_shoe.velocity.png")
+            .is_file()
+    );
+    assert!(!out.join("plots/no_such_key_vs_shoe_speed_m_s.png").exists());
 }

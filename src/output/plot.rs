@@ -986,7 +986,7 @@ pub struct SweepRun {
 }
 
 /// A number, or the first number of a per-species object.
-fn scalar_or_first(v: &Value) -> Option<f64> {
+pub fn scalar_or_first(v: &Value) -> Option<f64> {
     v.as_f64().or_else(|| {
         v.as_object()
             .and_then(|o| o.values().find_map(Value::as_f64))

@@ -420,6 +420,11 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
         .filter_map(|f| f.fit.as_ref().ok().map(|x| (f.label.clone(), *x)))
         .collect();
     files.extend(write_sweep_plots(&plots, &sweep_runs, &ok_fits)?);
+    for spec in &sweep.plots {
+        if let Some(c) = requested_chart(sweep, &results, spec) {
+            files.push(c.save(&plots, &spec.file_name())?);
+        }
+    }
     let finished: Vec<(String, PathBuf)> = results
         .iter()
         .filter(|r| r.summary.is_some())
@@ -438,6 +443,81 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
     let p = out.join("report.html");
     io(&p, write_atomic(&p, page.as_bytes()))?;
     Ok(agg)
+}
+
+/// The x or y value of a run for a plot: a varied parameter's value
+/// (numbers, and booleans as 0/1), or a summary key (flattened, or the
+/// first value of a per-species object).
+fn plot_value(sweep: &Sweep, r: &RunResult, key: &str) -> Option<f64> {
+    if let Some(k) = sweep.parameters.iter().position(|p| p == key) {
+        return match r.run.values[k].as_ref()? {
+            toml::Value::Float(f) => Some(*f),
+            toml::Value::Integer(i) => Some(*i as f64),
+            toml::Value::Boolean(b) => Some(if *b { 1.0 } else { 0.0 }),
+            _ => None,
+        };
+    }
+    let s = r.summary.as_ref()?;
+    let mut here = s.get(key.split('.').next()?)?;
+    for part in key.split('.').skip(1) {
+        here = here.get(part)?;
+    }
+    crate::output::plot::scalar_or_first(here)
+}
+
+/// A `[[plots]]` chart: y against x, one series per combination of the
+/// parameters other than x (replicates share a series). None when no run
+/// has both values.
+pub fn requested_chart(
+    sweep: &Sweep,
+    results: &[RunResult],
+    spec: &super::plan::PlotSpec,
+) -> Option<crate::output::plot::Chart> {
+    use crate::output::plot::{Chart, Scale, Series, Style};
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = vec![];
+    for r in results {
+        let (Some(x), Some(y)) = (plot_value(sweep, r, &spec.x), plot_value(sweep, r, &spec.y))
+        else {
+            continue;
+        };
+        let drawable = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+        if !drawable(x, spec.log_x) || !drawable(y, spec.log_y) {
+            continue;
+        }
+        let l = label(sweep, r.run, |p| p == spec.x);
+        match series.iter_mut().find(|(s, _)| *s == l) {
+            Some((_, v)) => v.push((x, y)),
+            None => series.push((l, vec![(x, y)])),
+        }
+    }
+    if series.is_empty() {
+        return None;
+    }
+    let mut c = Chart::new(
+        spec.title
+            .as_deref()
+            .unwrap_or(&format!("{} vs {}", spec.y, spec.x)),
+        &spec.x,
+        &spec.x,
+        &spec.y,
+        &spec.y,
+    );
+    if spec.log_x {
+        c.x_scale = Scale::Log;
+    }
+    if spec.log_y {
+        c.y_scale = Scale::Log;
+    }
+    let style = if sweep.replicates > 1 {
+        Style::Markers
+    } else {
+        Style::LineMarkers
+    };
+    for (l, mut pts) in series {
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        c.series.push(Series::new(&l, pts, style));
+    }
+    Some(c)
 }
 
 /// Mean and sample standard deviation (n − 1); None where undefined.

@@ -47,6 +47,36 @@ struct RawSweep {
     points: Vec<toml::Table>,
     #[serde(default)]
     set: toml::Table,
+    #[serde(default)]
+    plots: Vec<PlotSpec>,
+}
+
+/// A plot requested by the sweep file (`[[plots]]`): summary key `y`
+/// against `x` — a varied parameter, or a summary key — one series per
+/// combination of the other parameters.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlotSpec {
+    pub x: String,
+    /// A summary key; objects are flattened (`air_sensitivity_index.mcc`),
+    /// and a per-species object named alone gives its first value.
+    pub y: String,
+    #[serde(default)]
+    pub log_x: bool,
+    #[serde(default)]
+    pub log_y: bool,
+    pub title: Option<String>,
+    /// File name in `plots/` (default `<y>_vs_<x>`).
+    pub name: Option<String>,
+}
+
+impl PlotSpec {
+    /// The file name (without extension).
+    pub fn file_name(&self) -> String {
+        self.name
+            .clone()
+            .unwrap_or_else(|| name_part(&format!("{}_vs_{}", self.y, self.x)).replace('=', "_"))
+    }
 }
 
 fn one() -> u32 {
@@ -87,6 +117,8 @@ pub struct Sweep {
     pub parameters: Vec<String>,
     pub replicates: u32,
     pub runs: Vec<PlannedRun>,
+    /// Plots the sweep file asks for, beside the standard ones.
+    pub plots: Vec<PlotSpec>,
 }
 
 /// One run of a sweep.
@@ -411,6 +443,25 @@ pub fn parse_with(
             ));
         }
     }
+    for (i, p) in raw.plots.iter().enumerate() {
+        if p.x.trim().is_empty() || p.y.trim().is_empty() {
+            return Err(invalid(
+                &format!("plots[{i}]"),
+                "x and y must name a parameter or a summary key".into(),
+            ));
+        }
+        if let Some(n) = &p.name
+            && (n.is_empty()
+                || !n
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)))
+        {
+            return Err(invalid(
+                &format!("plots[{i}].name"),
+                format!("'{n}': use letters, digits, '.', '_' and '-' only"),
+            ));
+        }
+    }
     let name = raw.name.unwrap_or_else(|| {
         file.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -427,6 +478,7 @@ pub fn parse_with(
         parameters,
         replicates: raw.replicates,
         runs,
+        plots: raw.plots,
     })
 }
 
