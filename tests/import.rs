@@ -186,9 +186,11 @@ fn reference_decks_import_to_the_geometry_of_scenarios_c() {
     assert!((die.min.x - 0.020).abs() < 1e-12 && (die.max.x - 0.027).abs() < 1e-12);
     assert!((die.min.y - 0.002).abs() < 1e-12 && (die.max.y - 0.009).abs() < 1e-12);
 
-    // The scenario builder's version of the same study agrees.
+    // The scenario builder's version of the same study agrees (with its
+    // shoe resting on the platform as in the deck: shoe.clearance = 0).
     let p = presets::find("random-mixture-2d-air").unwrap();
-    let preset = parse_any(&p.text, Path::new("preset")).unwrap().case;
+    let text = p.text.replace("[shoe]\n", "[shoe]\nclearance = 0.0\n");
+    let preset = parse_any(&text, Path::new("preset")).unwrap().case;
     let pg = preset.gas.as_ref().unwrap();
     assert_eq!(pg.cells, g.cells);
     for j in 0..38 {

@@ -14,10 +14,38 @@ fn preset_case(name: &str) -> Case {
     parse_any(&p.text, Path::new(name)).unwrap().case
 }
 
-/// scenarios.md §C: walls, generation region, counts and types, gas grid.
+/// The preset with its shoe resting on the platform, as in the deck.
+fn without_clearance(name: &str) -> Case {
+    let p = presets::find(name).unwrap();
+    let text = p.text.replace("[shoe]\n", "[shoe]\nclearance = 0.0\n");
+    parse_any(&text, Path::new(name)).unwrap().case
+}
+
+/// A moving shoe's side walls stop one particle radius above the
+/// platform by default (so that the wall end never meets the die's far
+/// corner with zero clearance); a stationary shoe rests on it.
+#[test]
+fn moving_shoe_walls_clear_the_platform_by_a_radius() {
+    let wall_bottom = |c: &Case, k: usize| match c.walls[k].shape {
+        WallShape::Segment { start, .. } => start.y,
+        _ => panic!("wall {k} is not a segment"),
+    };
+    let moving = preset_case("random-mixture-2d-air");
+    for k in [8, 9] {
+        assert!((wall_bottom(&moving, k) - (0.009 + 65e-6)).abs() < 1e-12);
+    }
+    let still = preset_case("stationary-2d-340um-vacuum");
+    let top = still.die.unwrap().max.y;
+    for k in [8, 9] {
+        assert_eq!(wall_bottom(&still, k), top);
+    }
+}
+
+/// scenarios.md §C: walls, generation region, counts and types, gas grid
+/// (the shoe resting on the platform, `shoe.clearance = 0`, as in the deck).
 #[test]
 fn reference_deck_geometry_is_reproduced_exactly() {
-    let case = preset_case("random-mixture-2d-air");
+    let case = without_clearance("random-mixture-2d-air");
     let deck: [([f64; 2], [f64; 2]); 11] = [
         ([0.0200, 0.0020], [0.0200, 0.0090]),
         ([0.0270, 0.0020], [0.0270, 0.0090]),

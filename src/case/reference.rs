@@ -105,6 +105,13 @@ pub const SCENARIO: &[Field] = &[
         "target settled bed height; particle counts follow from it unless every powder gives count",
     ),
     f(
+        "shoe.clearance",
+        "m",
+        "0 (stationary), min(r_max, 0.9 d_min) (moving)",
+        "[0, die.depth)",
+        "gap between the shoe's side walls and the platform; a moving wall end with no gap crushes the particle caught at the die's far corner",
+    ),
+    f(
         "shoe.velocity",
         "m/s",
         "0.0",
@@ -891,6 +898,7 @@ mod tests {
             .scenario;
         p.thickness = Some(1e-3);
         p.shoe.height = Some(1e-2);
+        p.shoe.clearance = Some(1e-4);
         p.filling.punch_velocity = Some(0.1);
         p.air.cell_size = Some(1e-3);
         p.air.coupling_interval = Some(10);

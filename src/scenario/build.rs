@@ -320,7 +320,30 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
         None => (if three_d { 2.5 } else { 2.0 }) * s.shoe.bed_height.unwrap_or(s.shoe.width),
     };
     let moving = s.shoe.velocity > 0.0;
-    let layout = Layout::new(s.die.width, s.die.depth, s.shoe.width, shoe_height, moving);
+    let mut layout = Layout::new(s.die.width, s.die.depth, s.shoe.width, shoe_height, moving);
+    layout.shoe_clearance = match s.shoe.clearance {
+        Some(g) => {
+            if !(g.is_finite() && g >= 0.0 && g < s.die.depth) {
+                return Err(c.err(
+                    "shoe.clearance",
+                    Some(g),
+                    "must be >= 0 m and less than die.depth",
+                ));
+            }
+            g
+        }
+        None if moving => {
+            let ds: Vec<f64> = s
+                .powder
+                .iter()
+                .flat_map(|p| species_diameters(p, 1000))
+                .collect();
+            let d_max = ds.iter().copied().fold(0.0, f64::max);
+            let d_min = ds.iter().copied().fold(f64::INFINITY, f64::min);
+            (0.5 * d_max).min(0.9 * d_min)
+        }
+        None => 0.0,
+    };
 
     // Materials: one per species, then the walls.
     let g = 9.81;

@@ -21,6 +21,15 @@
 //! deck (1 die left, 2 die right, 3 die floor/punch, 4–5 platforms, 6–7
 //! covers, 8 lid, 9–11 shoe), followed by the shutter and the temporary
 //! bi-column wall when present.
+//!
+//! One departure from the deck, for a moving shoe only: its side walls end
+//! `shoe_clearance` above the platform (by default the largest particle
+//! radius, kept below the smallest diameter so that no particle passes
+//! under). With no gap the moving wall's lower end reaches the die's far
+//! corner with zero clearance; a particle caught there is crushed to an
+//! overlap of up to its radius and erupts from the die, taking a quarter of
+//! the die's contents with it in the small moving-shoe example. The deck's
+//! exact geometry is `shoe.clearance = 0`.
 
 /// Clearances of the frame (metres), as in the reference deck.
 pub const MARGIN: f64 = 1.0e-3;
@@ -68,6 +77,8 @@ pub struct Layout {
     pub shoe_left: f64,
     pub shoe_right: f64,
     pub shoe_top: f64,
+    /// Gap between the shoe's side walls and the platform (0 in the deck).
+    pub shoe_clearance: f64,
 }
 
 impl Layout {
@@ -101,6 +112,7 @@ impl Layout {
             shoe_left,
             shoe_right: shoe_left + shoe_width,
             shoe_top: die_top + shoe_height,
+            shoe_clearance: 0.0,
         }
     }
 
@@ -183,12 +195,12 @@ impl Layout {
             FrameWall::fixed("lid", [l.cover_left, l.lid], [l.cover_right, l.lid]),
             FrameWall::fixed(
                 "shoe left",
-                [l.shoe_left, l.die_top],
+                [l.shoe_left, l.die_top + l.shoe_clearance],
                 [l.shoe_left, l.shoe_top],
             ),
             FrameWall::fixed(
                 "shoe right",
-                [l.shoe_right, l.die_top],
+                [l.shoe_right, l.die_top + l.shoe_clearance],
                 [l.shoe_right, l.shoe_top],
             ),
             FrameWall::fixed(

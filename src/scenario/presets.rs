@@ -50,6 +50,7 @@ fn base(
             height: None,
             bed_height: Some(bed),
             velocity: 0.0,
+            clearance: None,
         },
         filling: Filling::default(),
         air: Air::default(),

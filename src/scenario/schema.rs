@@ -83,6 +83,14 @@ pub struct Shoe {
     /// over the die with a shutter removed at t = 0.
     #[serde(default)]
     pub velocity: f64,
+    /// Gap between the lower ends of the shoe's side walls and the
+    /// platform. Default: 0 for a stationary shoe; for a moving shoe the
+    /// largest particle radius, but less than the smallest diameter
+    /// (min(r_max, 0.9 d_min)). A moving wall end sliding on the platform
+    /// with no gap meets the die's far corner with zero clearance and
+    /// crushes the particle caught there, which then erupts from the die.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
