@@ -233,6 +233,14 @@ fn the_default_case_runs_vacuum_and_air_from_one_bed() {
     assert!(report.contains("runs/air.enabled=true/report.html"));
     let csv = fs::read_to_string(out.join("plots/die_mass.csv")).unwrap();
     assert!(csv.contains("air.enabled=false") && csv.contains("air.enabled=true"));
+    // The directory keeps the sweep with its --set values, so `resume`
+    // finds both runs finished (a changed case would be refused).
+    let o = diefill()
+        .args(["resume", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0 to do"));
 
     let bad = tmp.path().join("bad");
     let o = diefill()

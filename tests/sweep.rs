@@ -324,3 +324,64 @@ fn critical_velocity_is_fitted_per_group() {
     );
     assert!(!out.join("plots/no_such_key_vs_shoe_speed_m_s.png").exists());
 }
+
+/// A cluster job array: `--part 1/2` and `--part 2/2` run disjoint halves
+/// of the plan (every second run), each exiting 0 once its own runs are
+/// done; `--aggregate-only` then writes the same aggregate, bit for bit,
+/// as the sweep run in one go. `diefill resume DIR` continues a sweep
+/// directory from the sweep stored in it (here: nothing left to do).
+#[test]
+fn job_array_parts_and_aggregate_only_match_one_sweep() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = setup(tmp.path());
+    let whole = tmp.path().join("whole");
+    let o = sweep_cmd(&f, &whole, &["--jobs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+
+    let parts = tmp.path().join("parts");
+    let o = sweep_cmd(&f, &parts, &["--part", "1/2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let done = |d: &Path| -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(d.join("runs"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.join("summary.json").exists())
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(
+        done(&parts),
+        [
+            "powder0.density=1500_air.enabled=false",
+            "powder0.density=3000_air.enabled=false"
+        ],
+        "part 1 of 2 takes plan positions 0 and 2"
+    );
+    let o = sweep_cmd(&f, &parts, &["--part", "2/2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(done(&parts).len(), 4);
+    let o = sweep_cmd(&f, &parts, &["--aggregate-only"]);
+    assert!(o.status.success(), "{}", text(&o));
+    for name in ["results.csv", "results.json", "groups.csv"] {
+        assert_eq!(
+            fs::read(whole.join(name)).unwrap(),
+            fs::read(parts.join(name)).unwrap(),
+            "{name}"
+        );
+    }
+    for bad in ["0/2", "3/2", "1", "a/b"] {
+        let o = sweep_cmd(&f, &parts, &["--part", bad]);
+        assert_eq!(o.status.code(), Some(2), "--part {bad}");
+    }
+
+    // The sweep directory holds its sweep and base case, so it resumes alone.
+    assert!(parts.join("base.toml").is_file());
+    let o = diefill()
+        .args(["resume", parts.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("0 to do"), "{}", text(&o));
+}

@@ -46,7 +46,7 @@ pub fn beds_dir(out: &Path) -> PathBuf {
 }
 
 /// Check the sweep directory against the plan and classify every run;
-/// write `sweep.toml` and `sweep.json`. Refuses a directory that is not a
+/// write `sweep.toml` (with `base.toml`) and `sweep.json`. Refuses a directory that is not a
 /// sweep directory, and runs made from another case.
 pub fn prepare(sweep: &Sweep, out: &Path) -> Result<Vec<RunState>, SweepError> {
     let dir_err = |what: String| SweepError::Directory {
@@ -105,8 +105,11 @@ pub fn prepare(sweep: &Sweep, out: &Path) -> Result<Vec<RunState>, SweepError> {
     io(out, fs::create_dir_all(out.join("runs")))?;
     io(
         out,
-        write_atomic(&out.join("sweep.toml"), sweep.text.as_bytes()),
+        write_atomic(&out.join("sweep.toml"), sweep.stored_text.as_bytes()),
     )?;
+    if let Some(t) = &sweep.base_file_text {
+        io(out, write_atomic(&out.join("base.toml"), t.as_bytes()))?;
+    }
     let plan = plan_json(sweep);
     let text = serde_json::to_string_pretty(&plan).expect("JSON serialises") + "\n";
     io(out, write_atomic(&out.join("sweep.json"), text.as_bytes()))?;
