@@ -385,3 +385,17 @@ fn job_array_parts_and_aggregate_only_match_one_sweep() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("0 to do"), "{}", text(&o));
 }
+
+/// Without the `mpi` feature, `--mpi` is refused (exit 2) with the way to
+/// get it, before anything is written.
+#[cfg(not(feature = "mpi"))]
+#[test]
+fn mpi_without_the_feature_says_how_to_build_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f = setup(tmp.path());
+    let out = tmp.path().join("out");
+    let o = sweep_cmd(&f, &out, &["--mpi"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("--features mpi"), "{}", text(&o));
+    assert!(!out.exists());
+}
