@@ -220,6 +220,17 @@ fn changed_base_case_and_unknown_paths_are_refused() {
     );
     assert_eq!(fs::read(out.join("sweep.json")).unwrap(), plan_before);
 
+    // --list checks and lists the plan without writing anything.
+    let listed = tmp.path().join("listed");
+    let o = sweep_cmd(&f, &listed, &["--list"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("4 runs") && text(&o).contains("2 settled beds"),
+        "{}",
+        text(&o)
+    );
+    assert!(!listed.exists());
+
     let bad = tmp.path().join("bad.toml");
     fs::write(
         &bad,

@@ -115,6 +115,9 @@ enum Command {
         /// Run nothing; write the aggregate (results, fits, plots, report) from the runs there.
         #[arg(long)]
         aggregate_only: bool,
+        /// Check the sweep and list its runs (name, seed, particles, steps, bed); write nothing.
+        #[arg(long)]
+        list: bool,
         /// Stop every run with a checkpoint after this many steps (for testing resume).
         #[arg(long, hide = true)]
         stop_after_steps: Option<u64>,
@@ -441,6 +444,7 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             mpi,
             part,
             aggregate_only,
+            list,
             stop_after_steps,
             sets,
         } => sweep::command(
@@ -455,6 +459,7 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             },
             mpi,
             aggregate_only,
+            list,
         ),
         Command::Reference => {
             print!("{}", crate::case::reference::markdown());

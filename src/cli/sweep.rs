@@ -19,6 +19,7 @@ pub fn command(
     opts: LocalOptions,
     mpi: bool,
     aggregate_only: bool,
+    list: bool,
 ) -> Result<i32, CliError> {
     check_counts(&opts)?;
     let text = std::fs::read_to_string(file).map_err(|source| {
@@ -29,6 +30,10 @@ pub fn command(
     })?;
     let plan = sweep::plan::parse_with(&text, file, sets)?;
     let out = out.unwrap_or_else(|| PathBuf::from("sweeps").join(&plan.name));
+    if list {
+        print_plan(&plan, &out);
+        return Ok(0);
+    }
     if aggregate_only {
         let outcome = sweep::aggregate_only(&plan, &out)?;
         return Ok(print(&outcome, &out, None));
@@ -136,6 +141,44 @@ fn mpi_command(_: &sweep::Sweep, _: &Path, _: Option<usize>) -> Result<i32, CliE
          or run the sweep here with --jobs N"
             .into(),
     ))
+}
+
+/// `--list`: the checked plan, one line per run in plan order.
+fn print_plan(plan: &sweep::Sweep, out: &Path) {
+    let beds: std::collections::BTreeSet<&str> = plan
+        .runs
+        .iter()
+        .filter_map(|r| r.bed_key.as_deref())
+        .collect();
+    println!(
+        "sweep {} (base {}): {} runs, {} replicate{} per point, {} settled bed{}; into {}",
+        plan.name,
+        plan.base,
+        plan.runs.len(),
+        plan.replicates,
+        if plan.replicates == 1 { "" } else { "s" },
+        beds.len(),
+        if beds.len() == 1 { "" } else { "s" },
+        out.display()
+    );
+    let total: f64 = plan.runs.iter().map(|r| r.cost).sum();
+    for r in &plan.runs {
+        let bed = r
+            .bed_key
+            .as_deref()
+            .map(|k| k[..12].to_string())
+            .unwrap_or_else(|| "none".into());
+        println!(
+            "  {:<60} seed {:<6} {:>8} particles  {:>10.3e} particle-steps  bed {bed}",
+            r.name,
+            r.seed,
+            r.case.particles.len(),
+            r.cost
+        );
+    }
+    println!(
+        "  filling work at most {total:.3e} particle-steps (runs end earlier when the die is complete; settling not counted)"
+    );
 }
 
 /// `--part K/N` → (K, N) with 1 ≤ K ≤ N.
