@@ -317,6 +317,38 @@ fn moving_shoe_carries_the_bed() {
     );
 }
 
+/// A moving shoe passing over a full die leaves its contents there: once
+/// the die holds its most particles, it never loses more than one. With the
+/// shoe walls resting on the platform (`shoe.clearance = 0`, as in the
+/// reference deck) this same case loses 7 of its 15 particles when the
+/// trailing wall's lower end reaches the die's far corner and crushes the
+/// particle caught there (measured: 15 → 8); the default gap of one
+/// particle radius keeps all 16.
+#[test]
+fn moving_shoe_leaves_a_full_die_full() {
+    let text = SMALL
+        .replace("bed_height = 4.0e-3", "bed_height = 4.0e-3\nvelocity = 0.1")
+        .replace("end_time = 0.4", "end_time = 0.25");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("m");
+    let mut text = text.clone();
+    text.push_str("[output]\nsample_interval = 1.0e-3\n");
+    run_text(&text, &dir);
+    let rows = die_rows(&dir);
+    let counts: Vec<f64> = rows.iter().map(|r| r[2]).collect();
+    let most = counts.iter().copied().fold(0.0, f64::max);
+    let after = counts.iter().position(|&c| c == most).unwrap();
+    let least_after = counts[after..]
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    assert!(most >= 12.0, "the die filled ({most} particles)");
+    assert!(
+        least_after >= most - 1.0,
+        "the die fell from {most} to {least_after} particles after filling"
+    );
+}
+
 /// Suction: the punch starts at the die opening, moves down at v_p and
 /// stops at the die floor depth; the powder follows it into the die.
 #[test]
