@@ -108,11 +108,11 @@ fn neighbour_rebuild(c: &mut Criterion) {
     let cfg = BenchConfig::for_particles(Dimension::Three, 10_648, false);
     let mut w = cfg.world::<Dim3>().expect("the benchmark builds");
     w.neighbours
-        .rebuild(&w.particles, &w.walls, w.time, &w.periodic);
+        .rebuild(&mut w.particles, &w.walls, w.time, &w.periodic);
     c.bench_function("neighbour_rebuild_sc_settle_10648", |b| {
         b.iter(|| {
             w.neighbours
-                .rebuild(&w.particles, &w.walls, w.time, &w.periodic);
+                .rebuild(&mut w.particles, &w.walls, w.time, &w.periodic);
             black_box(w.neighbours.pairs.len())
         })
     });

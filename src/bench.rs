@@ -269,7 +269,7 @@ impl ContactStats {
 /// the world's lists rather than a separate search keeps the statistics
 /// from adding to the peak memory being measured.
 pub fn contact_stats<D: Dim>(w: &mut World<D>) -> ContactStats {
-    let (p, walls, t) = (&w.particles, &w.walls, w.time);
+    let (p, walls, t) = (&mut w.particles, &w.walls, w.time);
     if w.neighbours.needs_rebuild(p, walls, t, &w.periodic) {
         w.neighbours.rebuild(p, walls, t, &w.periodic);
     }
@@ -352,7 +352,7 @@ pub fn advance<D: Dim>(
                     let clock = Instant::now();
                     let w = &mut *world;
                     w.neighbours
-                        .rebuild(&w.particles, &w.walls, w.time, &w.periodic);
+                        .rebuild(&mut w.particles, &w.walls, w.time, &w.periodic);
                     stepper.timings.neighbour += clock.elapsed();
                 }
                 stepper.step(world)?;
@@ -388,7 +388,7 @@ fn run_dim<D: Dim>(bench: &BenchConfig, cfg: &RunConfig) -> Result<Value, BenchE
     let w = &mut world;
     pool.install(|| {
         w.neighbours
-            .rebuild(&w.particles, &w.walls, w.time, &w.periodic)
+            .rebuild(&mut w.particles, &w.walls, w.time, &w.periodic)
     });
     let setup_s = setup.elapsed().as_secs_f64();
     let built = world.neighbours.rebuilds;

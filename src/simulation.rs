@@ -611,15 +611,10 @@ impl<D: Dim + AnyDim> Driver<D> {
         let total_steps = (self.case.end_time / self.world.dt - 1e-9).ceil().max(1.0) as u64;
         let sample_steps = self.steps_for(self.case.output.sample_interval);
         let trace_steps = self.case.output.trace_interval.max(1);
-        let trace_idx: Vec<usize> = {
-            let p = &self.world.particles;
-            self.case
-                .output
-                .trace
-                .iter()
-                .filter_map(|id| p.id.iter().position(|x| x == id))
-                .collect()
-        };
+        // Storage indices of the traced particles, looked up again after
+        // every neighbour rebuild (which reorders the storage).
+        let mut trace_idx: Vec<usize> = Vec::with_capacity(self.case.output.trace.len());
+        let mut trace_built = None;
         let min_mass = self
             .world
             .particles
@@ -681,6 +676,18 @@ impl<D: Dim + AnyDim> Driver<D> {
             }
             let w = &self.world;
             if step.is_multiple_of(trace_steps) || last {
+                if trace_built != Some(w.neighbours.rebuilds) {
+                    let p = &w.particles;
+                    trace_idx.clear();
+                    trace_idx.extend(
+                        self.case
+                            .output
+                            .trace
+                            .iter()
+                            .filter_map(|id| p.id.iter().position(|x| x == id)),
+                    );
+                    trace_built = Some(w.neighbours.rebuilds);
+                }
                 for &i in &trace_idx {
                     row.clear();
                     trace_row(w, i, &mut row);

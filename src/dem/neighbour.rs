@@ -44,16 +44,177 @@ pub struct WallPair {
 /// the pair's second body.
 pub type AdjEntry = u32;
 
-#[derive(Debug, Clone, Default)]
-struct Scratch<V: Vector> {
+#[derive(Debug, Clone)]
+struct Scratch<D: Dim> {
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
     cursor: Vec<u32>,
     sorted: Vec<u32>,
     pairs: Vec<Pair>,
-    pair_hist: Vec<ContactHistory<V>>,
+    pair_hist: Vec<ContactHistory<D::V>>,
     walls: Vec<WallPair>,
-    wall_hist: Vec<ContactHistory<V>>,
+    wall_hist: Vec<ContactHistory<D::V>>,
+    /// Key orders of the old and the new list for the history merge.
+    old_order: Vec<u32>,
+    new_order: Vec<u32>,
+    /// One spare array per element type for permuting the particles.
+    tmp_u64: Vec<u64>,
+    tmp_u32: Vec<u32>,
+    tmp_f64: Vec<f64>,
+    tmp_v: Vec<D::V>,
+    tmp_a: Vec<D::A>,
+}
+
+impl<D: Dim> Default for Scratch<D> {
+    fn default() -> Self {
+        Scratch {
+            cell_of: vec![],
+            cell_start: vec![],
+            cursor: vec![],
+            sorted: vec![],
+            pairs: vec![],
+            pair_hist: vec![],
+            walls: vec![],
+            wall_hist: vec![],
+            old_order: vec![],
+            new_order: vec![],
+            tmp_u64: vec![],
+            tmp_u32: vec![],
+            tmp_f64: vec![],
+            tmp_v: vec![],
+            tmp_a: vec![],
+        }
+    }
+}
+
+/// The linked-cell grid over the particles' bounding box (the periodic axis
+/// spans its period).
+struct Grid {
+    dim: usize,
+    lo: [f64; 3],
+    cs: [f64; 3],
+    nc: [usize; 3],
+}
+
+impl Grid {
+    fn new<D: Dim>(p: &Particles<D>, periodic: &Option<PeriodicAxis>, skin: f64) -> Grid {
+        let n = p.len();
+        let dim = D::V::DIM;
+        let rmax = p.radius.iter().cloned().fold(0.0, f64::max);
+        let mut h = 2.0 * rmax + skin;
+        let mut lo = [0.0f64; 3];
+        let mut ext = [0.0f64; 3];
+        for k in 0..dim {
+            let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+            for x in &p.pos {
+                a = a.min(x.get(k));
+                b = b.max(x.get(k));
+            }
+            lo[k] = a;
+            ext[k] = b - a;
+            if let Some(per) = periodic
+                && per.axis == k
+            {
+                lo[k] = per.min;
+                ext[k] = per.length();
+            }
+        }
+        // Cell counts, enlarging cells if a sparse domain would need too many.
+        let mut nc = [1usize; 3];
+        let mut cs = [1.0f64; 3];
+        loop {
+            for k in 0..dim {
+                let per = periodic.map(|q| q.axis == k).unwrap_or(false);
+                if per {
+                    nc[k] = ((ext[k] / h).floor() as usize).max(1);
+                    cs[k] = ext[k] / nc[k] as f64;
+                } else {
+                    nc[k] = (ext[k] / h).floor() as usize + 1;
+                    cs[k] = h;
+                }
+            }
+            let total = nc[0] as u128 * nc[1] as u128 * nc[2] as u128;
+            if total <= (4 * n + 64) as u128 {
+                break;
+            }
+            h *= 1.5;
+        }
+        Grid { dim, lo, cs, nc }
+    }
+
+    fn total(&self) -> usize {
+        self.nc[0] * self.nc[1] * self.nc[2]
+    }
+
+    fn coord<V: Vector>(&self, x: V, k: usize) -> usize {
+        (((x.get(k) - self.lo[k]) / self.cs[k]).floor().max(0.0) as usize).min(self.nc[k] - 1)
+    }
+
+    fn coords<V: Vector>(&self, x: V) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for (k, ck) in c.iter_mut().enumerate().take(self.dim) {
+            *ck = self.coord(x, k);
+        }
+        c
+    }
+
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.nc[1] + c[1]) * self.nc[0] + c[0]
+    }
+
+    /// Bucket the particles by cell: `cell_of`, the CSR `cell_start` and
+    /// `sorted` (storage indices by cell, in storage order within a cell).
+    fn bucket<D: Dim>(&self, p: &Particles<D>, s: &mut Scratch<D>) {
+        let n = p.len();
+        let total = self.total();
+        s.cell_of.clear();
+        s.cell_start.clear();
+        s.cell_start.resize(total + 1, 0);
+        for x in &p.pos {
+            let ci = self.index(self.coords(*x));
+            s.cell_of.push(ci as u32);
+            s.cell_start[ci + 1] += 1;
+        }
+        for c in 0..total {
+            s.cell_start[c + 1] += s.cell_start[c];
+        }
+        s.sorted.clear();
+        s.sorted.resize(n, 0);
+        s.cursor.clear();
+        s.cursor.extend_from_slice(&s.cell_start);
+        for i in 0..n {
+            let ci = s.cell_of[i] as usize;
+            s.sorted[s.cursor[ci] as usize] = i as u32;
+            s.cursor[ci] += 1;
+        }
+    }
+}
+
+/// `v[k] = old v[perm[k]]`, through the spare array `tmp` (which receives
+/// the old buffer, so nothing allocates once both have the working size).
+fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32], tmp: &mut Vec<T>) {
+    tmp.clear();
+    reserve_total(tmp, perm.len());
+    tmp.extend(perm.iter().map(|&k| v[k as usize]));
+    std::mem::swap(v, tmp);
+}
+
+/// Store the particles in the order of `perm` (new index → old index).
+fn permute_particles<D: Dim>(p: &mut Particles<D>, perm: &[u32], s: &mut Scratch<D>) {
+    permute(&mut p.id, perm, &mut s.tmp_u64);
+    permute(&mut p.pos, perm, &mut s.tmp_v);
+    permute(&mut p.vel, perm, &mut s.tmp_v);
+    permute(&mut p.force, perm, &mut s.tmp_v);
+    permute(&mut p.fluid_force, perm, &mut s.tmp_v);
+    permute(&mut p.omega, perm, &mut s.tmp_a);
+    permute(&mut p.torque, perm, &mut s.tmp_a);
+    permute(&mut p.radius, perm, &mut s.tmp_f64);
+    permute(&mut p.mass, perm, &mut s.tmp_f64);
+    permute(&mut p.inv_mass, perm, &mut s.tmp_f64);
+    permute(&mut p.inv_inertia, perm, &mut s.tmp_f64);
+    permute(&mut p.material, perm, &mut s.tmp_u32);
+    permute(&mut p.species, perm, &mut s.tmp_u32);
+    permute(&mut p.band, perm, &mut s.tmp_u32);
 }
 
 /// Verlet lists with their contact histories.
@@ -67,7 +228,7 @@ pub struct NeighbourList<D: Dim> {
     pub wall_hist: Vec<ContactHistory<D::V>>,
     /// CSR offsets into `adjacency`, one row per particle.
     pub adj_offsets: Vec<u32>,
-    /// `pair_index << 1 | is_second`.
+    /// `pair_index << 1 | is_second`, each row by the partner's id.
     pub adjacency: Vec<AdjEntry>,
     /// CSR offsets into `walls` (sorted by particle), one row per particle.
     pub wall_offsets: Vec<u32>,
@@ -76,7 +237,7 @@ pub struct NeighbourList<D: Dim> {
     pub built: bool,
     pub rebuilds: u64,
     #[serde(skip)]
-    scratch: Scratch<D::V>,
+    scratch: Scratch<D>,
 }
 
 impl<D: Dim> NeighbourList<D> {
@@ -125,15 +286,39 @@ impl<D: Dim> NeighbourList<D> {
     }
 
     /// Rebuild the candidate lists, carrying contact histories over.
+    ///
+    /// First the particle storage is put in cell order (linked-cell index,
+    /// storage order within a cell), so that particles near in space are
+    /// near in memory; the pair list is then sorted by storage indices and
+    /// the wall list is in storage order, which makes the pair loop and
+    /// the gather walk memory almost sequentially. The order depends only
+    /// on the state, never on the thread count.
     pub fn rebuild(
         &mut self,
-        p: &Particles<D>,
+        p: &mut Particles<D>,
         walls: &[Wall<D::V>],
         t: f64,
         periodic: &Option<PeriodicAxis>,
     ) {
         let n = p.len();
         let mut s = std::mem::take(&mut self.scratch);
+        // The spare arrays get their size at every rebuild, so that a first
+        // reordering late in a run does not allocate.
+        reserve_total(&mut s.tmp_u64, n);
+        reserve_total(&mut s.tmp_u32, n);
+        reserve_total(&mut s.tmp_f64, n);
+        reserve_total(&mut s.tmp_v, n);
+        reserve_total(&mut s.tmp_a, n);
+        if n > 0 {
+            let grid = Grid::new(p, periodic, self.skin);
+            grid.bucket(p, &mut s);
+            if s.sorted.iter().enumerate().any(|(k, &i)| k as u32 != i) {
+                let perm = std::mem::take(&mut s.sorted);
+                permute_particles(p, &perm, &mut s);
+                s.sorted = perm;
+            }
+        }
+        let p = &*p;
         self.build_pairs(p, periodic, &mut s);
         merge_history(
             &self.pairs,
@@ -141,6 +326,8 @@ impl<D: Dim> NeighbourList<D> {
             &s.pairs,
             &mut s.pair_hist,
             |q| q.key,
+            &mut s.old_order,
+            &mut s.new_order,
         );
         std::mem::swap(&mut self.pairs, &mut s.pairs);
         std::mem::swap(&mut self.pair_hist, &mut s.pair_hist);
@@ -164,6 +351,8 @@ impl<D: Dim> NeighbourList<D> {
             &s.walls,
             &mut s.wall_hist,
             |q| q.key,
+            &mut s.old_order,
+            &mut s.new_order,
         );
         std::mem::swap(&mut self.walls, &mut s.walls);
         std::mem::swap(&mut self.wall_hist, &mut s.wall_hist);
@@ -191,6 +380,20 @@ impl<D: Dim> NeighbourList<D> {
             self.adjacency[*b as usize] = ((k as u32) << 1) | 1;
             *b += 1;
         }
+        // Each row in the order of the partners' ids (the order in which
+        // the gather sums), so that the forces do not depend on the
+        // storage order; rows are short, so this is cheap.
+        let pairs = &self.pairs;
+        for i in 0..n {
+            let (a, b) = (
+                self.adj_offsets[i] as usize,
+                self.adj_offsets[i + 1] as usize,
+            );
+            self.adjacency[a..b].sort_unstable_by_key(|&e| {
+                let key = pairs[(e >> 1) as usize].key;
+                if e & 1 == 1 { key.0 } else { key.1 }
+            });
+        }
         self.wall_offsets.clear();
         self.wall_offsets.resize(n + 1, 0);
         for q in &self.walls {
@@ -210,86 +413,18 @@ impl<D: Dim> NeighbourList<D> {
         self.scratch = s;
     }
 
-    fn build_pairs(
-        &self,
-        p: &Particles<D>,
-        periodic: &Option<PeriodicAxis>,
-        s: &mut Scratch<D::V>,
-    ) {
+    fn build_pairs(&self, p: &Particles<D>, periodic: &Option<PeriodicAxis>, s: &mut Scratch<D>) {
         let n = p.len();
         s.pairs.clear();
         if n == 0 {
             return;
         }
-        let dim = D::V::DIM;
-        let rmax = p.radius.iter().cloned().fold(0.0, f64::max);
-        let mut h = 2.0 * rmax + self.skin;
-        let mut lo = [0.0f64; 3];
-        let mut ext = [0.0f64; 3];
-        for k in 0..dim {
-            let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
-            for x in &p.pos {
-                a = a.min(x.get(k));
-                b = b.max(x.get(k));
-            }
-            lo[k] = a;
-            ext[k] = b - a;
-            if let Some(per) = periodic
-                && per.axis == k
-            {
-                lo[k] = per.min;
-                ext[k] = per.length();
-            }
-        }
-        // Cell counts, enlarging cells if a sparse domain would need too many.
-        let mut nc = [1usize; 3];
-        let mut cs = [1.0f64; 3];
-        loop {
-            for k in 0..dim {
-                let per = periodic.map(|q| q.axis == k).unwrap_or(false);
-                if per {
-                    nc[k] = ((ext[k] / h).floor() as usize).max(1);
-                    cs[k] = ext[k] / nc[k] as f64;
-                } else {
-                    nc[k] = (ext[k] / h).floor() as usize + 1;
-                    cs[k] = h;
-                }
-            }
-            let total = nc[0] as u128 * nc[1] as u128 * nc[2] as u128;
-            if total <= (4 * n + 64) as u128 {
-                break;
-            }
-            h *= 1.5;
-        }
-        let coord = |x: D::V, k: usize| -> usize {
-            (((x.get(k) - lo[k]) / cs[k]).floor().max(0.0) as usize).min(nc[k] - 1)
-        };
-        let cell_index = |c: [usize; 3]| (c[2] * nc[1] + c[1]) * nc[0] + c[0];
-        let total = nc[0] * nc[1] * nc[2];
-        s.cell_of.clear();
-        s.cell_start.clear();
-        s.cell_start.resize(total + 1, 0);
-        for x in &p.pos {
-            let mut c = [0usize; 3];
-            for (k, ck) in c.iter_mut().enumerate().take(dim) {
-                *ck = coord(*x, k);
-            }
-            let ci = cell_index(c);
-            s.cell_of.push(ci as u32);
-            s.cell_start[ci + 1] += 1;
-        }
-        for c in 0..total {
-            s.cell_start[c + 1] += s.cell_start[c];
-        }
-        s.sorted.clear();
-        s.sorted.resize(n, 0);
-        s.cursor.clear();
-        s.cursor.extend_from_slice(&s.cell_start);
-        for i in 0..n {
-            let ci = s.cell_of[i] as usize;
-            s.sorted[s.cursor[ci] as usize] = i as u32;
-            s.cursor[ci] += 1;
-        }
+        let grid = Grid::new(p, periodic, self.skin);
+        grid.bucket(p, s);
+        let dim = grid.dim;
+        let nc = grid.nc;
+        let coord = |x: D::V, k: usize| grid.coord(x, k);
+        let cell_index = |c: [usize; 3]| grid.index(c);
         let periodic_k = periodic.map(|q| q.axis);
         let range = |c: usize, k: usize| -> ([usize; 3], usize) {
             let m = nc[k];
@@ -351,7 +486,11 @@ impl<D: Dim> NeighbourList<D> {
                 }
             }
         }
-        s.pairs.sort_unstable_by_key(|q| q.key);
+        // Storage order (lower storage index, then higher): local in memory.
+        s.pairs.sort_unstable_by_key(|q| {
+            let (a, b) = (q.first.min(q.second), q.first.max(q.second));
+            (u64::from(a) << 32) | u64::from(b)
+        });
     }
 }
 
@@ -364,27 +503,41 @@ pub(crate) fn reserve_total<T>(v: &mut Vec<T>, n: usize) {
     }
 }
 
-/// Give each entry of `new` the history of the same key in `old` (both
-/// sorted by key), or a fresh history.
+/// Give each entry of `new` the history of the same key in `old`, or a
+/// fresh history: both lists are visited in key order (through the index
+/// arrays `old_order` and `new_order`, whatever their storage order) and
+/// merged linearly. Keys are unique, so the orders are well defined.
+#[allow(clippy::too_many_arguments)]
 fn merge_history<T, K: Ord + Copy, V: Vector>(
     old: &[T],
     old_hist: &[ContactHistory<V>],
     new: &[T],
     new_hist: &mut Vec<ContactHistory<V>>,
     key: impl Fn(&T) -> K,
+    old_order: &mut Vec<u32>,
+    new_order: &mut Vec<u32>,
 ) {
+    let key_order = |list: &[T], order: &mut Vec<u32>| {
+        order.clear();
+        reserve_total(order, list.len());
+        order.extend(0..list.len() as u32);
+        if !list.windows(2).all(|w| key(&w[0]) < key(&w[1])) {
+            order.sort_unstable_by_key(|&k| key(&list[k as usize]));
+        }
+    };
+    key_order(old, old_order);
+    key_order(new, new_order);
     new_hist.clear();
     reserve_total(new_hist, new.len());
+    new_hist.resize(new.len(), ContactHistory::default());
     let mut o = 0;
-    for q in new {
-        let k = key(q);
-        while o < old.len() && key(&old[o]) < k {
+    for &m in new_order.iter() {
+        let k = key(&new[m as usize]);
+        while o < old.len() && key(&old[old_order[o] as usize]) < k {
             o += 1;
         }
-        if o < old.len() && key(&old[o]) == k {
-            new_hist.push(old_hist[o]);
-        } else {
-            new_hist.push(ContactHistory::default());
+        if o < old.len() && key(&old[old_order[o] as usize]) == k {
+            new_hist[m as usize] = old_hist[old_order[o] as usize];
         }
     }
 }
@@ -421,17 +574,19 @@ mod tests {
                 p.push(id, x, DVec3::ZERO, DVec3::ZERO, r, 1000.0, 0);
             }
             let mut nl = NeighbourList::<Dim3>::new(1e-4);
-            nl.rebuild(&p, &[], 0.0, &periodic);
+            nl.rebuild(&mut p, &[], 0.0, &periodic);
             let mut brute = vec![];
             for i in 0..p.len() {
                 for j in i + 1..p.len() {
                     let cut = p.radius[i] + p.radius[j] + 1e-4;
                     if separation(&periodic, p.pos[i], p.pos[j]).length_squared() < cut * cut {
-                        brute.push((p.id[i], p.id[j]));
+                        brute.push((p.id[i].min(p.id[j]), p.id[i].max(p.id[j])));
                     }
                 }
             }
-            let found: Vec<_> = nl.pairs.iter().map(|q| q.key).collect();
+            brute.sort_unstable();
+            let mut found: Vec<_> = nl.pairs.iter().map(|q| q.key).collect();
+            found.sort_unstable();
             assert_eq!(found, brute);
             assert!(!found.is_empty());
         }

@@ -327,7 +327,8 @@ impl<D: Dim> Stepper<D> {
         if w.neighbours
             .needs_rebuild(&w.particles, &w.walls, t, &w.periodic)
         {
-            w.neighbours.rebuild(&w.particles, &w.walls, t, &w.periodic);
+            w.neighbours
+                .rebuild(&mut w.particles, &w.walls, t, &w.periodic);
         }
         let nl = &mut w.neighbours;
         reserve_total(&mut self.pair_slots, nl.pairs.len());

@@ -95,6 +95,9 @@ pub struct VtkWriter {
     text: String,
     bytes: Vec<u8>,
     points: Vec<DVec3>,
+    /// Storage indices in id order (the particle file lists particles by id,
+    /// whatever the storage order).
+    order: Vec<usize>,
 }
 
 const HEADER: &str = "<?xml version=\"1.0\"?>\n";
@@ -183,10 +186,15 @@ impl VtkWriter {
         self.text.push_str("</FieldData>\n");
     }
 
-    /// The particles of `w` as PolyData vertices.
+    /// The particles of `w` as PolyData vertices, in id order.
     pub fn particles<D: Dim>(&mut self, w: &World<D>) -> &str {
         let p = &w.particles;
         let n = p.len();
+        let mut order = std::mem::take(&mut self.order);
+        order.clear();
+        order.extend(0..n);
+        order.sort_unstable_by_key(|&i| p.id[i]);
+        let ord = &order;
         self.text.clear();
         vtk_open(&mut self.text, "PolyData");
         self.text.push_str("<PolyData>\n");
@@ -197,36 +205,39 @@ impl VtkWriter {
         );
         self.text
             .push_str("<PointData Scalars=\"radius\" Vectors=\"velocity\">\n");
-        self.array("id", 1, p.id.iter().map(|&i| i as i64));
-        self.array("radius", 1, p.radius.iter().copied());
+        self.array("id", 1, ord.iter().map(|&i| p.id[i] as i64));
+        self.array("radius", 1, ord.iter().map(|&i| p.radius[i]));
         self.array(
             "velocity",
             3,
-            (0..n).flat_map(|i| D::to3(w.synchronised_velocity(i)).to_array()),
+            ord.iter()
+                .flat_map(|&i| D::to3(w.synchronised_velocity(i)).to_array()),
         );
-        self.array("species", 1, p.species.iter().map(|&s| s as i32));
-        self.array("band", 1, p.band.iter().map(|&b| b as i32));
+        self.array("species", 1, ord.iter().map(|&i| p.species[i] as i32));
+        self.array("band", 1, ord.iter().map(|&i| p.band[i] as i32));
         self.array(
             "force",
             3,
-            p.force.iter().flat_map(|f| D::to3(*f).to_array()),
+            ord.iter().flat_map(|&i| D::to3(p.force[i]).to_array()),
         );
         self.array(
             "fluid_force",
             3,
-            p.fluid_force.iter().flat_map(|f| D::to3(*f).to_array()),
+            ord.iter()
+                .flat_map(|&i| D::to3(p.fluid_force[i]).to_array()),
         );
         self.text.push_str("</PointData>\n<Points>\n");
         self.array(
             "Points",
             3,
-            p.pos.iter().flat_map(|x| D::to3(*x).to_array()),
+            ord.iter().flat_map(|&i| D::to3(p.pos[i]).to_array()),
         );
         self.text.push_str("</Points>\n<Verts>\n");
         self.array("connectivity", 1, 0..n as i64);
         self.array("offsets", 1, 1..=n as i64);
         self.text
             .push_str("</Verts>\n</Piece>\n</PolyData>\n</VTKFile>\n");
+        self.order = order;
         &self.text
     }
 
