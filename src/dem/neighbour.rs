@@ -7,10 +7,12 @@
 //! cut-off (largest diameter + skin) wide, so the 3^D surrounding cells hold
 //! every candidate. Wall candidates are culled at the same rebuilds.
 //!
-//! Pairs are sorted by their global-id key after every rebuild, the
-//! per-contact history is carried over by a linear merge of the old and new
-//! sorted lists, and each particle's contacts are gathered in that fixed
-//! order — the basis of bitwise-identical results for any thread count.
+//! Every rebuild first puts the particle storage in cell order, so that
+//! particles near in space are near in memory, and sorts the pairs by
+//! storage index. The per-contact history is carried over by a linear merge
+//! of the old and new lists in global-id key order, and each particle's
+//! contacts are gathered in the order of the partners' ids — so the forces
+//! depend on neither the storage order nor the thread count.
 //! Buffers are reused between rebuilds, so a rebuild allocates only when a
 //! list outgrows its previous capacity.
 

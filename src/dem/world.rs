@@ -82,7 +82,8 @@ pub const PARALLEL_MIN: usize = 2048;
 pub const SKIN_FRACTION: f64 = 0.1;
 
 impl<D: Dim> World<D> {
-    /// Build the world of a validated case. Particles are stored in id order.
+    /// Build the world of a validated case. Particles are stored in id order
+    /// until the first neighbour build puts them in cell order.
     pub fn from_case(case: &Case) -> Result<Self, SetupError> {
         let expected = match case.dimension {
             Dimension::Two => "2d",
@@ -558,19 +559,19 @@ impl<D: Dim> Stepper<D> {
         w.time = (w.step + 1) as f64 * dt;
         w.step += 1;
         self.timings.integrate += clock.elapsed();
-        // The first offender (lowest storage index), looked for only when
-        // there is one.
+        // The offender with the lowest id (whatever the storage order),
+        // looked for only when there is one.
         let bad = if any_bad {
-            p.pos[..owned]
-                .iter()
-                .zip(&p.vel[..owned])
-                .position(|(x, v)| !(x.is_finite() && v.is_finite()))
+            (0..owned)
+                .filter(|&i| !(p.pos[i].is_finite() && p.vel[i].is_finite()))
+                .map(|i| p.id[i])
+                .min()
         } else {
             None
         };
-        if let Some(i) = bad {
+        if let Some(id) = bad {
             return Err(StepError::NonFinite {
-                id: p.id[i],
+                id,
                 time: w.time,
                 step: w.step,
             });
