@@ -22,13 +22,7 @@ pub fn command(
     list: bool,
 ) -> Result<i32, CliError> {
     check_counts(&opts)?;
-    let text = std::fs::read_to_string(file).map_err(|source| {
-        CliError::Sweep(sweep::SweepError::Io {
-            path: file.to_path_buf(),
-            source,
-        })
-    })?;
-    let plan = sweep::plan::parse_with(&text, file, sets)?;
+    let plan = sweep::plan::load_with(file, sets)?;
     let out = out.unwrap_or_else(|| PathBuf::from("sweeps").join(&plan.name));
     if list {
         print_plan(&plan, &out);

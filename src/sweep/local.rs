@@ -158,6 +158,48 @@ pub fn execute(
     }
 }
 
+/// [`execute`] run `i` of `sweep` on the current pool, with a line in
+/// `sweep.log` before (`label`, and whether it settles the shared bed) and
+/// after (how it ended and how long it took).
+pub fn execute_logged(
+    sweep: &Sweep,
+    i: usize,
+    state: RunState,
+    out: &Path,
+    stop_after_steps: Option<u64>,
+    label: &str,
+    settles: bool,
+) -> Ended {
+    let run = &sweep.runs[i];
+    log_line(
+        out,
+        &format!(
+            "{label} {} {}{}",
+            if state == RunState::Resumable {
+                "resuming"
+            } else {
+                "starting"
+            },
+            run.name,
+            if settles {
+                " (settles the shared bed)"
+            } else {
+                ""
+            }
+        ),
+    );
+    let t0 = Instant::now();
+    let ended = execute(run, state, out, &sweep.file, stop_after_steps);
+    log_line(
+        out,
+        &format!(
+            "{label} {}",
+            ended_line(run, &ended, t0.elapsed().as_secs_f64())
+        ),
+    );
+    ended
+}
+
 /// One line for the terminal and `sweep.log`.
 pub fn ended_line(run: &PlannedRun, ended: &Ended, seconds: f64) -> String {
     match ended {
@@ -281,34 +323,17 @@ pub fn run_pending(
                         *n += 1;
                         *n
                     };
-                    log_line(
-                        out,
-                        &format!(
-                            "[{k}/{total}] {} {}{}",
-                            if states[i] == RunState::Resumable {
-                                "resuming"
-                            } else {
-                                "starting"
-                            },
-                            run.name,
-                            if key.is_some() {
-                                " (settles the shared bed)"
-                            } else {
-                                ""
-                            }
-                        ),
-                    );
-                    let t0 = Instant::now();
                     let ended = pool.install(|| {
-                        execute(run, states[i], out, &sweep.file, opts.stop_after_steps)
+                        execute_logged(
+                            sweep,
+                            i,
+                            states[i],
+                            out,
+                            opts.stop_after_steps,
+                            &format!("[{k}/{total}]"),
+                            key.is_some(),
+                        )
                     });
-                    log_line(
-                        out,
-                        &format!(
-                            "[{k}/{total}] {}",
-                            ended_line(run, &ended, t0.elapsed().as_secs_f64())
-                        ),
-                    );
                     tally.lock().unwrap().record(run, &ended);
                     sched.lock().unwrap().done(key);
                     wake.notify_all();

@@ -17,7 +17,7 @@
 //! first request); rank 0 answers `[run, state]`, or `[u64::MAX, 0]` to
 //! stop.
 
-use super::local::{self, Ended, Scheduler, Tally, ended_line, execute, log_line};
+use super::local::{self, Ended, Scheduler, Tally, execute_logged, log_line};
 use super::plan::Sweep;
 use super::state::{self, RunState};
 use super::{SweepError, SweepOutcome};
@@ -25,7 +25,7 @@ use mpi::traits::*;
 use std::path::Path;
 use std::sync::atomic::Ordering;
 use std::sync::mpsc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const TAG: i32 = 7;
 const NONE: u64 = u64::MAX;
@@ -64,40 +64,6 @@ fn rank_threads(threads: Option<usize>) -> usize {
     local::threads_per_job(local, threads)
 }
 
-fn run_one(sweep: &Sweep, out: &Path, i: usize, st: RunState, pool: &rayon::ThreadPool) -> Ended {
-    let run = &sweep.runs[i];
-    log_line(
-        out,
-        &format!(
-            "rank {}: {} {}",
-            rank_label(),
-            if st == RunState::Resumable {
-                "resuming"
-            } else {
-                "starting"
-            },
-            run.name
-        ),
-    );
-    let t0 = Instant::now();
-    let ended = pool.install(|| execute(run, st, out, &sweep.file, None));
-    log_line(
-        out,
-        &format!(
-            "rank {}: {}",
-            rank_label(),
-            ended_line(run, &ended, t0.elapsed().as_secs_f64())
-        ),
-    );
-    ended
-}
-
-fn rank_label() -> String {
-    std::env::var("OMPI_COMM_WORLD_RANK")
-        .or_else(|_| std::env::var("PMI_RANK"))
-        .unwrap_or_else(|_| "?".into())
-}
-
 /// Run the sweep on all ranks; rank 0 returns the outcome, the others None.
 pub fn run(
     sweep: &Sweep,
@@ -122,7 +88,9 @@ pub fn run(
                 return Ok(None);
             }
             let i = msg[0] as usize;
-            let ended = run_one(sweep, out, i, code_state(msg[1]), &pool);
+            let label = format!("rank {}:", world.rank());
+            let st = code_state(msg[1]);
+            let ended = pool.install(|| execute_logged(sweep, i, st, out, None, &label, false));
             report = [i as u64, ended_code(&ended)];
         }
     }
@@ -171,7 +139,8 @@ pub fn run(
         let pool = &pool;
         scope.spawn(move || {
             while let Ok(Some((i, st))) = local_rx.recv() {
-                let ended = run_one(sweep, out, i, st, pool);
+                let ended =
+                    pool.install(|| execute_logged(sweep, i, st, out, None, "rank 0:", false));
                 if local_tx.send((i, ended)).is_err() {
                     break;
                 }

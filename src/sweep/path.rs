@@ -246,6 +246,18 @@ pub fn parse_assignment(text: &str) -> Result<(FieldPath, toml::Value), PathErro
     Ok((path, value))
 }
 
+/// A loaded case written out with every default, at its own level
+/// (scenario or explicit), as a TOML document whose fields can be set.
+pub fn resolved_document(loaded: &crate::scenario::Loaded) -> toml::Value {
+    let resolved = match &loaded.scenario {
+        Some(s) => crate::scenario::scenario_to_toml(s),
+        None => loaded.case.to_toml(),
+    };
+    toml::Value::Table(
+        toml::from_str::<toml::Table>(&resolved).expect("a resolved case is valid TOML"),
+    )
+}
+
 /// The case text with `sets` applied: the case is first written out with
 /// every default (scenario or explicit level), so any field can be set.
 /// The result still has to be parsed (which checks the fields exist and
@@ -254,13 +266,7 @@ pub fn override_case(
     loaded: &crate::scenario::Loaded,
     sets: &[(FieldPath, toml::Value)],
 ) -> Result<String, PathError> {
-    let resolved = match &loaded.scenario {
-        Some(s) => crate::scenario::scenario_to_toml(s),
-        None => loaded.case.to_toml(),
-    };
-    let mut doc = toml::Value::Table(
-        toml::from_str::<toml::Table>(&resolved).expect("a resolved case is valid TOML"),
-    );
+    let mut doc = resolved_document(loaded);
     for (p, v) in sets {
         p.set(&mut doc, v.clone())?;
     }

@@ -168,11 +168,16 @@ fn name_part(s: &str) -> String {
 
 /// Read and expand a sweep file.
 pub fn load(file: &Path) -> Result<Sweep, SweepError> {
+    load_with(file, &[])
+}
+
+/// Read and expand a sweep file, with `--set` values (see [`parse_with`]).
+pub fn load_with(file: &Path, sets: &[(FieldPath, toml::Value)]) -> Result<Sweep, SweepError> {
     let text = std::fs::read_to_string(file).map_err(|source| SweepError::Io {
         path: file.to_path_buf(),
         source,
     })?;
-    parse(&text, file)
+    parse_with(&text, file, sets)
 }
 
 /// Expand sweep text; `file` names it in messages and anchors a relative
@@ -227,13 +232,7 @@ pub fn parse_with(
     };
     let loaded = scenario::parse_any(&base_text, Path::new(&base_label))
         .map_err(|e| invalid("base", e.to_string()))?;
-    let resolved = match &loaded.scenario {
-        Some(s) => scenario::scenario_to_toml(s),
-        None => loaded.case.to_toml(),
-    };
-    let mut base_doc = toml::Value::Table(
-        toml::from_str::<toml::Table>(&resolved).expect("a resolved case is valid TOML"),
-    );
+    let mut base_doc = super::path::resolved_document(&loaded);
     // Fixed values: the file's [set], then the command line's --set.
     let mut fixed: Vec<(FieldPath, toml::Value, String)> = vec![];
     for (k, v) in &raw.set {
