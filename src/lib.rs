@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod import;
 pub mod output;
 pub mod presets;
+pub mod reproduce;
 pub mod scenario;
 pub mod simulation;
 pub mod sweep;

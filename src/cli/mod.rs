@@ -3,6 +3,7 @@
 //! invalid input with nothing written, 1 failure during a run).
 
 mod check;
+mod reproduce;
 mod sweep;
 
 use crate::case::{Case, CaseError};
@@ -119,6 +120,35 @@ enum Command {
         #[arg(long)]
         list: bool,
         /// Stop every run with a checkpoint after this many steps (for testing resume).
+        #[arg(long, hide = true)]
+        stop_after_steps: Option<u64>,
+    },
+    /// Regenerate the reference study's chapters 3–8 (scenarios.md A–F) as built-in sweeps,
+    /// with one report per chapter. Rerun the same command to continue.
+    Reproduce {
+        /// Chapters: ch3 ch4 ch5 ch6 ch7 ch8, or all (default).
+        chapters: Vec<String>,
+        /// quick (about an hour for all on 2 cores; every reduction stated) or full (the study's own sets).
+        #[arg(long, default_value = "quick")]
+        fidelity: String,
+        /// Output directory (default: reproduce/<fidelity>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs at once (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Threads per run (default: cores / jobs).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// List the chapters' sweeps and runs; write nothing.
+        #[arg(long)]
+        list: bool,
+        /// Print the built-in sweep files of the chosen chapters (TOML); write nothing.
+        #[arg(long)]
+        print: bool,
+        /// Run nothing; write the chapter reports from the runs there.
+        #[arg(long)]
+        report_only: bool,
         #[arg(long, hide = true)]
         stop_after_steps: Option<u64>,
     },
@@ -460,6 +490,29 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             mpi,
             aggregate_only,
             list,
+        ),
+        Command::Reproduce {
+            chapters,
+            fidelity,
+            out,
+            jobs,
+            threads,
+            list,
+            print,
+            report_only,
+            stop_after_steps,
+        } => reproduce::command(
+            &chapters,
+            &fidelity,
+            out,
+            jobs,
+            threads,
+            reproduce::Mode {
+                list,
+                print,
+                report_only,
+            },
+            stop_after_steps,
         ),
         Command::Reference => {
             print!("{}", crate::case::reference::markdown());

@@ -10,7 +10,7 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 /// Tries per particle before the region is declared full.
 pub const MAX_ATTEMPTS: u32 = 20_000;
@@ -47,7 +47,9 @@ pub struct Packer {
     /// Period in z for thin slices.
     period_z: Option<f64>,
     cell: f64,
-    grid: HashMap<[i64; 3], Vec<u32>>,
+    /// Cells of the insertion grid (Fx hashing: the grid is probed 9 or 27
+    /// times per attempt, and SipHash dominated the generation of large beds).
+    grid: FxHashMap<[i64; 3], Vec<u32>>,
     pub placed: Vec<Placed>,
 }
 
@@ -57,7 +59,7 @@ impl Packer {
             three_d,
             period_z,
             cell: 2.0 * max_radius,
-            grid: HashMap::new(),
+            grid: FxHashMap::default(),
             placed: vec![],
         }
     }

@@ -55,26 +55,45 @@ pub enum Ended {
     Failed(String),
 }
 
-/// Which pending run goes next. Pending runs are kept longest expected
-/// first; a fresh run whose settled bed is neither in the shared directory
-/// nor being settled by a running job becomes that bed's settler.
+/// Which pending run goes next, over one or more sweeps (a batch each:
+/// `diefill reproduce` schedules all the sweeps of its chapters together,
+/// so that no core idles at the end of each sweep). Pending runs are kept
+/// longest expected first; a fresh run whose settled bed is neither in its
+/// sweep's shared directory nor being settled by a running job becomes
+/// that bed's settler.
 #[derive(Debug)]
 pub struct Scheduler {
-    pending: Vec<usize>,
-    settling: HashSet<String>,
-    beds: PathBuf,
+    /// (batch, run index in that batch's sweep).
+    pending: Vec<(usize, usize)>,
+    /// Bed files being settled.
+    settling: HashSet<PathBuf>,
+    /// Each batch's shared bed directory.
+    beds: Vec<PathBuf>,
 }
+
+/// The bed file a run settles, handed back to [`Scheduler::done`].
+pub type Settles = Option<PathBuf>;
 
 impl Scheduler {
     /// `todo`: indices into `sweep.runs` of the runs to do.
     pub fn new(sweep: &Sweep, todo: Vec<usize>, out: &Path) -> Scheduler {
-        let mut pending = todo;
-        // Longest first; ties in plan order (the sort is stable).
-        pending.sort_by(|&a, &b| sweep.runs[b].cost.total_cmp(&sweep.runs[a].cost));
+        Scheduler::many(&[(sweep, todo, out)])
+    }
+
+    /// One batch per sweep: the sweep, the runs to do, its directory.
+    pub fn many(batches: &[(&Sweep, Vec<usize>, &Path)]) -> Scheduler {
+        let mut pending: Vec<(usize, usize)> = batches
+            .iter()
+            .enumerate()
+            .flat_map(|(b, (_, todo, _))| todo.iter().map(move |&i| (b, i)))
+            .collect();
+        let cost = |&(b, i): &(usize, usize)| batches[b].0.runs[i].cost;
+        // Longest first; ties in batch and plan order (the sort is stable).
+        pending.sort_by(|x, y| cost(y).total_cmp(&cost(x)));
         Scheduler {
             pending,
             settling: HashSet::new(),
-            beds: beds_dir(out),
+            beds: batches.iter().map(|(_, _, out)| beds_dir(out)).collect(),
         }
     }
 
@@ -86,36 +105,36 @@ impl Scheduler {
         self.pending.len()
     }
 
-    /// The next run that can start now, with the bed key it settles (to
-    /// hand back to [`Scheduler::done`]).
-    pub fn next(&mut self, sweep: &Sweep) -> Option<(usize, Option<String>)> {
-        let pos = self
-            .pending
-            .iter()
-            .position(|&i| match &sweep.runs[i].bed_key {
-                None => true,
-                Some(k) => {
-                    !self.settling.contains(k) || self.beds.join(format!("{k}.ckpt")).exists()
-                }
-            })?;
-        let i = self.pending.remove(pos);
-        let key = sweep.runs[i]
-            .bed_key
-            .as_ref()
-            .filter(|k| {
-                !self.settling.contains(*k) && !self.beds.join(format!("{k}.ckpt")).exists()
-            })
-            .cloned();
-        if let Some(k) = &key {
-            self.settling.insert(k.clone());
+    /// The next run of a single-sweep scheduler that can start now.
+    pub fn next(&mut self, sweep: &Sweep) -> Option<(usize, Settles)> {
+        self.next_of(&[sweep]).map(|(_, i, s)| (i, s))
+    }
+
+    /// The next (batch, run) that can start now, with the bed it settles.
+    pub fn next_of(&mut self, sweeps: &[&Sweep]) -> Option<(usize, usize, Settles)> {
+        let bed = |b: usize, i: usize| {
+            sweeps[b].runs[i]
+                .bed_key
+                .as_ref()
+                .map(|k| self.beds[b].join(format!("{k}.ckpt")))
+        };
+        let pos = self.pending.iter().position(|&(b, i)| match bed(b, i) {
+            None => true,
+            Some(f) => !self.settling.contains(&f) || f.exists(),
+        })?;
+        let (b, i) = self.pending[pos];
+        let settles = bed(b, i).filter(|f| !self.settling.contains(f) && !f.exists());
+        self.pending.remove(pos);
+        if let Some(f) = &settles {
+            self.settling.insert(f.clone());
         }
-        Some((i, key))
+        Some((b, i, settles))
     }
 
     /// A run has ended; `settled` is what [`Scheduler::next`] returned with it.
-    pub fn done(&mut self, settled: Option<String>) {
-        if let Some(k) = settled {
-            self.settling.remove(&k);
+    pub fn done(&mut self, settled: Settles) {
+        if let Some(f) = settled {
+            self.settling.remove(&f);
         }
     }
 }
@@ -264,38 +283,70 @@ pub fn run_pending(
     out: &Path,
     opts: LocalOptions,
 ) -> Result<Tally, SweepError> {
-    let todo: Vec<usize> = (0..sweep.runs.len())
-        .filter(|&i| states[i] != RunState::Finished)
-        .filter(|&i| opts.part.is_none_or(|(k, n)| i % n == k - 1))
+    let mut tallies = run_pending_many(&[Batch { sweep, states, out }], opts)?;
+    Ok(tallies.pop().unwrap_or_default())
+}
+
+/// One sweep of a [`run_pending_many`]: its plan, its runs' states, its
+/// directory.
+#[derive(Debug, Clone, Copy)]
+pub struct Batch<'a> {
+    pub sweep: &'a Sweep,
+    pub states: &'a [RunState],
+    pub out: &'a Path,
+}
+
+/// Run the pending runs of several sweeps together, `opts.jobs` at a time,
+/// longest first over all of them; one tally per sweep.
+pub fn run_pending_many(batches: &[Batch], opts: LocalOptions) -> Result<Vec<Tally>, SweepError> {
+    let todos: Vec<Vec<usize>> = batches
+        .iter()
+        .map(|b| {
+            (0..b.sweep.runs.len())
+                .filter(|&i| b.states[i] != RunState::Finished)
+                .filter(|&i| opts.part.is_none_or(|(k, n)| i % n == k - 1))
+                .collect()
+        })
         .collect();
-    let total = todo.len();
-    if total == 0 {
-        log_line(
-            out,
-            &format!(
-                "sweep {}: {} runs, 0 to do (all finished); the aggregate is written anew",
-                sweep.name,
-                sweep.runs.len()
-            ),
-        );
-        return Ok(Tally::default());
-    }
-    let jobs = opts.jobs.clamp(1, total);
+    let total: usize = todos.iter().map(Vec::len).sum();
+    let jobs = opts.jobs.clamp(1, total.max(1));
     let threads = threads_per_job(jobs, opts.threads);
-    log_line(
-        out,
-        &format!(
-            "sweep {}: {} runs, {} to do ({} finished), {jobs} at a time with {threads} thread{} each",
-            sweep.name,
-            sweep.runs.len(),
-            total,
-            sweep.runs.len() - total,
-            if threads == 1 { "" } else { "s" }
-        ),
-    );
-    let sched = Mutex::new(Scheduler::new(sweep, todo, out));
+    for (b, todo) in batches.iter().zip(&todos) {
+        let n = b.sweep.runs.len();
+        log_line(
+            b.out,
+            &if todo.is_empty() {
+                format!(
+                    "sweep {}: {n} runs, 0 to do (all finished); the aggregate is written anew",
+                    b.sweep.name
+                )
+            } else {
+                format!(
+                    "sweep {}: {n} runs, {} to do ({} finished), {jobs} at a time with {threads} thread{} each",
+                    b.sweep.name,
+                    todo.len(),
+                    n - todo.len(),
+                    if threads == 1 { "" } else { "s" }
+                )
+            },
+        );
+    }
+    let tallies: Vec<Mutex<Tally>> = batches.iter().map(|_| Mutex::default()).collect();
+    if total == 0 {
+        return Ok(tallies
+            .into_iter()
+            .map(|t| t.into_inner().unwrap())
+            .collect());
+    }
+    let sweeps: Vec<&Sweep> = batches.iter().map(|b| b.sweep).collect();
+    let sched = Mutex::new(Scheduler::many(
+        &batches
+            .iter()
+            .zip(todos)
+            .map(|(b, todo)| (b.sweep, todo, b.out))
+            .collect::<Vec<_>>(),
+    ));
     let wake = Condvar::new();
-    let tally = Mutex::new(Tally::default());
     let started = Mutex::new(0usize);
     let pools: Vec<rayon::ThreadPool> = (0..jobs)
         .map(|_| rayon::ThreadPoolBuilder::new().num_threads(threads).build())
@@ -305,19 +356,19 @@ pub fn run_pending(
         for pool in &pools {
             scope.spawn(|| {
                 loop {
-                    let (i, key) = {
+                    let (b, i, settles) = {
                         let mut s = sched.lock().unwrap();
                         loop {
                             if INTERRUPTED.load(Ordering::Relaxed) || s.is_empty() {
                                 return;
                             }
-                            if let Some(next) = s.next(sweep) {
+                            if let Some(next) = s.next_of(&sweeps) {
                                 break next;
                             }
                             s = wake.wait_timeout(s, Duration::from_millis(200)).unwrap().0;
                         }
                     };
-                    let run = &sweep.runs[i];
+                    let batch = &batches[b];
                     let k = {
                         let mut n = started.lock().unwrap();
                         *n += 1;
@@ -325,21 +376,27 @@ pub fn run_pending(
                     };
                     let ended = pool.install(|| {
                         execute_logged(
-                            sweep,
+                            batch.sweep,
                             i,
-                            states[i],
-                            out,
+                            batch.states[i],
+                            batch.out,
                             opts.stop_after_steps,
                             &format!("[{k}/{total}]"),
-                            key.is_some(),
+                            settles.is_some(),
                         )
                     });
-                    tally.lock().unwrap().record(run, &ended);
-                    sched.lock().unwrap().done(key);
+                    tallies[b]
+                        .lock()
+                        .unwrap()
+                        .record(&batch.sweep.runs[i], &ended);
+                    sched.lock().unwrap().done(settles);
                     wake.notify_all();
                 }
             });
         }
     });
-    Ok(tally.into_inner().unwrap())
+    Ok(tallies
+        .into_iter()
+        .map(|t| t.into_inner().unwrap())
+        .collect())
 }

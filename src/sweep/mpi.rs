@@ -130,7 +130,7 @@ pub fn run(
     );
     let mut sched = Scheduler::new(sweep, todo, out);
     let mut tally = Tally::default();
-    let mut keys: Vec<Option<String>> = vec![None; sweep.runs.len()];
+    let mut keys: Vec<local::Settles> = vec![None; sweep.runs.len()];
 
     // Rank 0's own worker thread.
     let (to_local, local_rx) = mpsc::channel::<Option<(usize, RunState)>>();
@@ -154,7 +154,7 @@ pub fn run(
                       ended: &Ended,
                       tally: &mut Tally,
                       sched: &mut Scheduler,
-                      keys: &mut Vec<Option<String>>| {
+                      keys: &mut Vec<local::Settles>| {
             tally.record(&sweep.runs[i], ended);
             sched.done(keys[i].take());
         };
