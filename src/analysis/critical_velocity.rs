@@ -4,8 +4,15 @@
 //! shoe velocity, δ = (v_c/v_s)^α. Taking logarithms,
 //! ln δ = a + b ln v_s with b = −α and a = α ln v_c, a straight line that
 //! is fitted by ordinary least squares in log–log to the runs that did not
-//! fill the die (0 < δ < 1, v_s > 0; complete fills carry no information
-//! about the power law, and δ = 0 has no logarithm).
+//! fill the die (0 < δ < [`COMPLETE_FILL`], v_s > 0; complete fills carry
+//! no information about the power law, and δ = 0 has no logarithm).
+//!
+//! "Did not fill" is δ < 0.95 rather than the literal δ < 1: δ is measured
+//! against the bulk density of the settled bed, and a die filled completely
+//! from a moving shoe packs a few per cent looser than the bed settled at
+//! rest (δ = 0.92–0.99 at the lowest speeds of `diefill reproduce ch4`).
+//! Counting such fills as incomplete pulls the fitted line towards δ = 1
+//! at low speed and lowers v_c, by half in one case there.
 //!
 //! Standard errors: with n points and residual variance
 //! s² = SSR/(n − 2), SE(α) = s/√Sxx (Sxx = Σ(x − x̄)², x = ln v_s), and
@@ -22,7 +29,7 @@ use serde_json::{Map, Value, json};
 pub enum FitError {
     #[error(
         "cannot fit δ = (v_c/v_s)^α: {used} of {runs} runs are incomplete fills \
-         (0 < δ < 1 at v_s > 0); at least two are needed"
+         (0 < δ < 0.95 at v_s > 0); at least two are needed"
     )]
     TooFewIncompleteFills { used: usize, runs: usize },
     #[error(
@@ -75,8 +82,17 @@ impl CriticalVelocityFit {
 }
 
 /// Fit δ = (v_c/v_s)^α to `runs` = (v_s in m/s, δ), using the runs with
-/// 0 < δ < 1 and v_s > 0.
+/// 0 < δ < 0.95 and v_s > 0.
 pub fn fit(runs: &[(f64, f64)]) -> Result<CriticalVelocityFit, FitError> {
+    fit_below(runs, COMPLETE_FILL)
+}
+
+/// Fill ratios at or above this count as complete fills (see the module
+/// documentation).
+pub const COMPLETE_FILL: f64 = 0.95;
+
+/// [`fit`] with another complete-fill threshold.
+pub fn fit_below(runs: &[(f64, f64)], complete: f64) -> Result<CriticalVelocityFit, FitError> {
     for &(v_s, delta) in runs {
         if !v_s.is_finite() || !delta.is_finite() {
             return Err(FitError::NotFinite { v_s, delta });
@@ -84,7 +100,7 @@ pub fn fit(runs: &[(f64, f64)]) -> Result<CriticalVelocityFit, FitError> {
     }
     let pts: Vec<(f64, f64)> = runs
         .iter()
-        .filter(|&&(v, d)| v > 0.0 && d > 0.0 && d < 1.0)
+        .filter(|&&(v, d)| v > 0.0 && d > 0.0 && d < complete)
         .map(|&(v, d)| (v.ln(), d.ln()))
         .collect();
     let n = pts.len();
@@ -230,6 +246,24 @@ mod tests {
 
     /// Two incomplete fills: an exact line, v_c and α recovered, no
     /// standard errors; fewer than two: refused with a message saying so.
+    /// A complete fill that packed a little looser than the bed (δ = 0.97)
+    /// stays out of the fit; with the literal δ < 1 it would enter it and
+    /// lower v_c.
+    #[test]
+    fn loosely_packed_complete_fills_stay_out_of_the_fit() {
+        let mut runs: Vec<(f64, f64)> = [0.1, 0.2, 0.4]
+            .iter()
+            .map(|&v: &f64| (v, (V_C / v).powf(ALPHA)))
+            .collect();
+        runs.push((0.03, 0.97));
+        let f = fit(&runs).unwrap();
+        assert_eq!(f.points, 3);
+        assert!((f.v_c - V_C).abs() < 1e-10);
+        let literal = fit_below(&runs, 1.0).unwrap();
+        assert_eq!(literal.points, 4);
+        assert!(literal.v_c < 0.9 * V_C, "{literal:?}");
+    }
+
     #[test]
     fn two_points_fit_one_point_refused() {
         let f = fit(&[(0.1, 0.5), (0.2, 0.25), (0.01, 1.0)]).unwrap();
