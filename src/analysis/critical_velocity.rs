@@ -40,8 +40,8 @@ pub enum FitError {
     #[error("cannot fit δ = (v_c/v_s)^α: run with v_s = {v_s} m/s, δ = {delta} is not finite")]
     NotFinite { v_s: f64, delta: f64 },
     #[error(
-        "cannot fit δ = (v_c/v_s)^α: the fill ratio does not change with the shoe velocity \
-         (fitted α = 0, so v_c is undefined)"
+        "cannot fit δ = (v_c/v_s)^α: the fill ratio does not fall with the shoe velocity \
+         (fitted α ≤ 0, so v_c is undefined)"
     )]
     NoTrend,
 }
@@ -120,7 +120,8 @@ pub fn fit_below(runs: &[(f64, f64)], complete: f64) -> Result<CriticalVelocityF
         return Err(FitError::SameVelocity { v_s: xm.exp() });
     }
     let b = sxy / sxx;
-    if b == 0.0 || syy == 0.0 {
+    // δ must fall with v_s (b = −α < 0); a flat or rising δ has no v_c.
+    if b >= 0.0 || syy == 0.0 {
         return Err(FitError::NoTrend);
     }
     let a = ym - b * xm;
@@ -283,6 +284,8 @@ mod tests {
             Err(FitError::SameVelocity { .. })
         ));
         assert_eq!(fit(&[(0.1, 0.5), (0.2, 0.5)]), Err(FitError::NoTrend));
+        // A fill ratio that rises with the speed has no critical velocity.
+        assert_eq!(fit(&[(0.1, 0.5), (0.2, 0.6)]), Err(FitError::NoTrend));
         assert!(matches!(
             fit(&[(0.1, f64::NAN), (0.2, 0.5)]),
             Err(FitError::NotFinite { .. })

@@ -196,12 +196,13 @@ static CHAPTERS: [Chapter; 6] = [
         ],
         sweeps: &[
             sweep!("ch6-suction", quick, full),
+            sweep!("ch6-fast-punch", quick),
             sweep!("ch6-suction-mixture", full),
         ],
         reductions: &[
             SOFTER_PARTICLES,
             "die, shoe and bed at half the study's size: die 1 × 2 mm, shoe 2.5 mm, bed 1.5 mm",
-            "shoe speeds 0, 50, 100, 200 mm/s instead of eight",
+            "shoe speeds 0, 50, 100, 200 mm/s instead of eight; the 276 mm/s punch with the stationary shoe only",
             "no binary-mixture suction runs",
         ],
         expectations: &[

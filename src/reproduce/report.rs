@@ -477,10 +477,12 @@ fn ch4(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
 
 fn ch6(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
     let mode = |r: &Row| {
+        if r.scenario.powder.len() != 1 {
+            return None;
+        }
         Some(match r.scenario.filling.punch_velocity {
-            Some(v) if r.sweep == "ch6-suction" => format!("suction, punch {} mm/s", sn(v * 1e3)),
-            _ if r.sweep == "ch6-suction" => format!("gravity, {}", r.medium()),
-            _ => return None,
+            Some(v) => format!("suction, punch {} mm/s", sn(v * 1e3)),
+            None => format!("gravity, {}", r.medium()),
         })
     };
     let fits = speed_plots(rows, plots, p, mode)?;
