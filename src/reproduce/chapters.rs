@@ -180,7 +180,7 @@ static CHAPTERS: [Chapter; 6] = [
             "the reference deck at half scale: 750 + 750 particles of 130 µm, die 3.5 mm, shoe 7 mm (gas cells 0.35 mm)",
             "in air only, but for one bi-column vacuum control",
             "bi-column: ρ_h = 7800 with ρ_l/ρ_h = 0.05, 0.25, 1 (no ρ_h = 1500, 3500)",
-            "bi-layer, random and ordered: v_s = 0, 70, 140 mm/s; random and ordered at ρ_h/ρ_l = 2.5 and 19.5",
+            "bi-layer, random and ordered: moving shoe at 70 and 140 mm/s only; random and ordered at ρ_h/ρ_l = 2.5 and 19.5",
         ],
         expectations: &[
             "in vacuum the species fall alike (NFLP near its bed value, small D_c); in air the light species is held back",
@@ -202,7 +202,7 @@ static CHAPTERS: [Chapter; 6] = [
         reductions: &[
             SOFTER_PARTICLES,
             "die, shoe and bed at half the study's size: die 1 × 2 mm, shoe 2.5 mm, bed 1.5 mm",
-            "shoe speeds 0, 50, 100, 200 mm/s instead of eight; the 276 mm/s punch with the stationary shoe only",
+            "shoe speeds 0, 100, 200 mm/s instead of eight; the 276 mm/s punch with the stationary shoe only",
             "no binary-mixture suction runs",
         ],
         expectations: &[
@@ -249,7 +249,7 @@ static CHAPTERS: [Chapter; 6] = [
         reductions: &[
             SOFTER_PARTICLES,
             "die 3.5 mm, shoe 7 mm, bed 3.4 mm (half the study's), thickness kept at 1.4 mm: about 5,800 particles",
-            "v_s = 0 and 140 mm/s only; d_c/d_f = 4 and x_f = 10 % only; no cohesion, bed-height or full 3-D runs",
+            "v_s = 140 mm/s only; d_c/d_f = 4 and x_f = 10 % only; no cohesion, bed-height or full 3-D runs",
         ],
         expectations: &[
             "fines percolate through the moving coarse bed and arrive early: x_i^s above x_f at first, towards the limiting fraction x_f^L = 4/(4 + d_c/d_f)",
