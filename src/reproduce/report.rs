@@ -1052,9 +1052,9 @@ fn chapter_html(
         ));
     }
     for (file, caption) in &p.figures {
-        let _ = write!(
+        let _ = writeln!(
             h,
-            "<figure><img src=\"{}\" alt=\"{c}\"><figcaption>{c} (<a href=\"{}\">data</a>)</figcaption></figure>\n",
+            "<figure><img src=\"{}\" alt=\"{c}\"><figcaption>{c} (<a href=\"{}\">data</a>)</figcaption></figure>",
             href(file),
             href(&file.replace(".png", ".csv")),
             c = html(caption)
