@@ -221,8 +221,9 @@ static CHAPTERS: [Chapter; 6] = [
         ],
         reductions: &[
             SOFTER_PARTICLES,
-            "260 µm particles instead of 130 µm in the same die, shoe, bed and slab thicknesses \
-             (about 1,400 / 9,000 / 18,000 particles instead of 6,000 / 70,000 / 140,000)",
+            "scaled down: 260 µm particles instead of 130 µm, die 5 mm, shoe 10 mm, bed 5 mm, \
+             slab thicknesses 4 and 8 diameters (1.04 and 2.08 mm instead of 1.5 and 3 mm): \
+             about 750 / 3,300 / 6,600 particles instead of 6,000 / 70,000 / 140,000",
             "no binary density mixture 7800/2100",
         ],
         expectations: &[
