@@ -116,7 +116,7 @@ fn unit(k: u64) -> f64 {
 fn settling_heap_2d() -> String {
     let mut s = String::new();
     s.push_str(
-        "# Built-in default case: a 2-D settling heap (explicit level).\n\
+        "# Built-in case: a 2-D settling heap (explicit level).\n\
          dimension = \"2d\"\ngravity = [0.0, -9.81, 0.0]\ntime_step_fraction = 0.5\n\
          end_time = 0.12\nseed = 1\n\n[damping]\nparticle_particle = 0.05\nparticle_wall = 0.10\n\n",
     );

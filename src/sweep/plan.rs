@@ -247,8 +247,19 @@ pub fn parse_with(
         p.set(&mut base_doc, v.clone())
             .map_err(|e| invalid(field, e.to_string()))?;
     }
+    let name = raw.name.clone().unwrap_or_else(|| {
+        file.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "sweep".into())
+    });
     let stored_text = {
         let mut t: toml::Table = toml::from_str(text).expect("parsed above");
+        // Stored as sweep.toml, a sweep named after its file would be
+        // renamed "sweep" when resumed: write its name out.
+        let unnamed = raw.name.is_none();
+        if unnamed {
+            t.insert("name".into(), toml::Value::String(name.clone()));
+        }
         if base_is_file {
             t.insert("base".into(), toml::Value::String("base.toml".into()));
         }
@@ -259,7 +270,7 @@ pub fn parse_with(
             }
             t.insert("set".into(), toml::Value::Table(set));
         }
-        if base_is_file || !sets.is_empty() {
+        if base_is_file || !sets.is_empty() || unnamed {
             toml::to_string(&t).expect("a TOML table serialises")
         } else {
             text.to_string()
@@ -461,11 +472,6 @@ pub fn parse_with(
             ));
         }
     }
-    let name = raw.name.unwrap_or_else(|| {
-        file.file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "sweep".into())
-    });
     Ok(Sweep {
         file: file.to_path_buf(),
         name,
@@ -513,6 +519,16 @@ max_time = 0.05
         let text = format!("base = \"tiny.toml\"\n{extra}");
         std::fs::write(&f, &text).unwrap();
         parse(&text, &f)
+    }
+
+    /// A sweep named after its file keeps that name when resumed from
+    /// the stored sweep.toml.
+    #[test]
+    fn the_stored_sweep_keeps_the_file_name_as_its_name() {
+        let s = sweep("[[axes]]\npath = \"shoe.velocity\"\nvalues = [0.05, 0.2]\n").unwrap();
+        assert_eq!(s.name, "s");
+        let stored: toml::Table = toml::from_str(&s.stored_text).unwrap();
+        assert_eq!(stored["name"].as_str(), Some("s"));
     }
 
     #[test]
