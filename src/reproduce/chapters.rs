@@ -249,8 +249,12 @@ static CHAPTERS: [Chapter; 6] = [
         ],
         reductions: &[
             SOFTER_PARTICLES,
-            "die 3.5 mm, shoe 7 mm, bed 3.4 mm (half the study's), thickness kept at 1.4 mm: about 5,800 particles",
-            "v_s = 140 mm/s only; d_c/d_f = 4 and x_f = 10 % only; no cohesion, bed-height or full 3-D runs",
+            "fines of 120 µm instead of 90 µm (d_c/d_f = 3 instead of 4: linked cells sized for the coarse \
+             spheres hold many fines each, which makes the study's ratio slow), thickness 1.08 mm \
+             (3 coarse diameters) instead of 1.4 mm",
+            "die 3.5 mm, shoe 7 mm, bed 3.4 mm (half the study's): about 2,200 particles instead of 24,000",
+            "settling capped at 60 ms of simulated time (the summary's settle_capped says whether it was hit)",
+            "v_s = 140 mm/s only; x_f = 10 % only; no cohesion, bed-height or full 3-D runs",
         ],
         expectations: &[
             "fines percolate through the moving coarse bed and arrive early: x_i^s above x_f at first, towards the limiting fraction x_f^L = 4/(4 + d_c/d_f)",
