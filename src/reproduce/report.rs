@@ -634,7 +634,9 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
         ]);
     }
     p.tables.push((
-        "Runs".into(),
+        "Runs (δ is the die mass over the die volume times the bed's mean bulk density, \
+         so a die enriched in the heavy species shows δ > 1)"
+            .into(),
         table(
             &[
                 "mixture",
