@@ -253,7 +253,7 @@ static CHAPTERS: [Chapter; 6] = [
              spheres hold many fines each, which makes the study's ratio slow), thickness 1.08 mm \
              (3 coarse diameters) instead of 1.4 mm",
             "die 3.5 mm, shoe 7 mm, bed 3.4 mm (half the study's): about 2,200 particles instead of 24,000",
-            "settling capped at 60 ms of simulated time (the summary's settle_capped says whether it was hit)",
+            "settling to a mean speed of 1e-5 m/s instead of 1e-6 m/s, capped at 150 ms of simulated time (the summary's settle_capped says whether the cap was hit)",
             "v_s = 140 mm/s only; x_f = 10 % only; no cohesion, bed-height or full 3-D runs",
         ],
         expectations: &[
