@@ -227,7 +227,12 @@ pub fn fines_history(
     let (Some(m), Some(f)) = (t.column("mass_kg"), t.column(&format!("mass_kg_{fines}"))) else {
         return Ok(vec![]);
     };
-    let rows: Vec<(f64, f64)> = t.rows.iter().map(|r| (r[m], r[f])).collect();
+    // A short row (a hand-edited file) is skipped rather than indexed past its end.
+    let rows: Vec<(f64, f64)> = t
+        .rows
+        .iter()
+        .filter_map(|r| Some((*r.get(m)?, *r.get(f)?)))
+        .collect();
     let total = rows.iter().map(|r| r.0).fold(0.0, f64::max);
     let mut out = vec![];
     let mut prev = (0.0, 0.0);

@@ -253,9 +253,10 @@ fn ch3(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
             (vac.len() >= 3).then_some(cv < 0.15),
         );
     }
-    if pr.len() >= 2 {
-        let mut by_xi: Vec<(f64, f64)> = xi_ratio.clone();
-        by_xi.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut by_xi: Vec<(f64, f64)> = xi_ratio.clone();
+    by_xi.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Pairs lacking ξ or M̄ (a run whose die stayed empty) are not in xi_ratio.
+    if by_xi.len() >= 2 {
         let (lo, hi) = (by_xi[0], by_xi[by_xi.len() - 1]);
         p.finding(
             "air/vacuum flow ratio, most to least air-sensitive powder",
