@@ -753,7 +753,17 @@ fn emit(
 
     // Particles.
     let rmax = radii.values().cloned().fold(0.0, f64::max);
-    let mut packer = Packer::new(rmax, false, None);
+    let bounds = st.generations.iter().fold(
+        Region {
+            min: [f64::INFINITY, f64::INFINITY, 0.0],
+            max: [f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0],
+        },
+        |b, g| Region {
+            min: [b.min[0].min(g.min[0]), b.min[1].min(g.min[1]), 0.0],
+            max: [b.max[0].max(g.max[0]), b.max[1].max(g.max[1]), 0.0],
+        },
+    );
+    let mut packer = Packer::new(rmax, false, None, &bounds);
     let mut type_index: Vec<u32> = vec![];
     let mut particle_notes = vec![];
     for g in &st.generations {

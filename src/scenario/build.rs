@@ -2,6 +2,7 @@
 //! die box, settling and stop rules, gas grid.
 
 use super::generate::{Packer, Region, lattice};
+use super::generated::{self, GenerationKey};
 use super::layout::{Layout, MARGIN};
 use super::schema::{FillingMode, Layout as MixLayout, Scenario, ScenarioDimension};
 use crate::case::validate::fmt_f64;
@@ -399,105 +400,125 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
         .flatten()
         .fold(0.0f64, |a, d| a.max(0.5 * d));
     let period_z = (s.dimension == ScenarioDimension::ThinSlice).then_some(thickness);
-    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
     let full = Region {
         min: [layout.shoe_left, layout.die_top, 0.0],
         max: [layout.shoe_right, layout.shoe_top, thickness],
     };
-    let mut packer = Packer::new(rmax, three_d, period_z);
     let mid_x = 0.5 * (layout.shoe_left + layout.shoe_right);
     let fill_err =
         |e: super::generate::RegionFull| c.err("shoe.height", Some(shoe_height), e.to_string());
-    match s.mixture.layout {
-        MixLayout::Random => {
-            for (k, ds) in diameters.iter().enumerate() {
-                let mut radii: Vec<f64> = ds.iter().map(|d| 0.5 * d).collect();
-                radii.shuffle(&mut rng);
-                radii.sort_by(|a, b| b.partial_cmp(a).unwrap());
-                packer
-                    .random_fill(&full, &radii, k, &s.powder[k].name, &mut rng)
-                    .map_err(fill_err)?;
-            }
-        }
-        MixLayout::BiColumn => {
-            for (k, ds) in diameters.iter().enumerate() {
-                let mut r = full;
-                if k == 0 {
-                    r.max[0] = mid_x;
-                } else {
-                    r.min[0] = mid_x;
+    // Planning a sweep builds every run's case, and the runs of a shoe-speed
+    // or medium sweep share one bed: generate each distinct bed once per
+    // process (the generator is deterministic in these inputs).
+    let bed_inputs = GenerationKey::new(
+        &diameters,
+        s.seed,
+        &full,
+        three_d,
+        period_z,
+        s.mixture.layout,
+        &s.powder.iter().map(|p| p.density).collect::<Vec<_>>(),
+        &counts,
+        shoe_height,
+    );
+    let placed = match generated::lookup(&bed_inputs) {
+        Some(placed) => placed,
+        None => {
+            let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+            let mut packer = Packer::new(rmax, three_d, period_z, &full);
+            match s.mixture.layout {
+                MixLayout::Random => {
+                    for (k, ds) in diameters.iter().enumerate() {
+                        let mut radii: Vec<f64> = ds.iter().map(|d| 0.5 * d).collect();
+                        radii.shuffle(&mut rng);
+                        radii.sort_by(|a, b| b.partial_cmp(a).unwrap());
+                        packer
+                            .random_fill(&full, &radii, k, &s.powder[k].name, &mut rng)
+                            .map_err(fill_err)?;
+                    }
                 }
-                let radii: Vec<f64> = ds.iter().map(|d| 0.5 * d).collect();
-                packer
-                    .random_fill(&r, &radii, k, &s.powder[k].name, &mut rng)
-                    .map_err(fill_err)?;
-            }
-        }
-        MixLayout::BiLayerHl | MixLayout::BiLayerLh => {
-            let heavy = if s.powder[0].density >= s.powder[1].density {
-                0
-            } else {
-                1
-            };
-            let top = if s.mixture.layout == MixLayout::BiLayerHl {
-                heavy
-            } else {
-                1 - heavy
-            };
-            let bottom = 1 - top;
-            let vol = |k: usize| {
-                diameters[k]
-                    .iter()
-                    .map(|d| d.powi(if three_d { 3 } else { 2 }))
-                    .sum::<f64>()
-            };
-            let split = layout.die_top + shoe_height * vol(bottom) / (vol(0) + vol(1));
-            for k in [bottom, top] {
-                let mut r = full;
-                if k == bottom {
-                    r.max[1] = split;
-                } else {
-                    r.min[1] = split;
+                MixLayout::BiColumn => {
+                    for (k, ds) in diameters.iter().enumerate() {
+                        let mut r = full;
+                        if k == 0 {
+                            r.max[0] = mid_x;
+                        } else {
+                            r.min[0] = mid_x;
+                        }
+                        let radii: Vec<f64> = ds.iter().map(|d| 0.5 * d).collect();
+                        packer
+                            .random_fill(&r, &radii, k, &s.powder[k].name, &mut rng)
+                            .map_err(fill_err)?;
+                    }
                 }
-                let radii: Vec<f64> = diameters[k].iter().map(|d| 0.5 * d).collect();
-                packer
-                    .random_fill(&r, &radii, k, &s.powder[k].name, &mut rng)
-                    .map_err(fill_err)?;
-            }
-        }
-        MixLayout::Ordered => {
-            let r = rmax;
-            let pitch = 2.0 * r * 1.02;
-            let n = counts[0] + counts[1];
-            let sites = lattice(&full, pitch, r, three_d, period_z.is_some(), n);
-            let mut left = [counts[0], counts[1]];
-            for (pos, parity) in sites {
-                if packer.placed.len() == n {
-                    break;
+                MixLayout::BiLayerHl | MixLayout::BiLayerLh => {
+                    let heavy = if s.powder[0].density >= s.powder[1].density {
+                        0
+                    } else {
+                        1
+                    };
+                    let top = if s.mixture.layout == MixLayout::BiLayerHl {
+                        heavy
+                    } else {
+                        1 - heavy
+                    };
+                    let bottom = 1 - top;
+                    let vol = |k: usize| {
+                        diameters[k]
+                            .iter()
+                            .map(|d| d.powi(if three_d { 3 } else { 2 }))
+                            .sum::<f64>()
+                    };
+                    let split = layout.die_top + shoe_height * vol(bottom) / (vol(0) + vol(1));
+                    for k in [bottom, top] {
+                        let mut r = full;
+                        if k == bottom {
+                            r.max[1] = split;
+                        } else {
+                            r.min[1] = split;
+                        }
+                        let radii: Vec<f64> = diameters[k].iter().map(|d| 0.5 * d).collect();
+                        packer
+                            .random_fill(&r, &radii, k, &s.powder[k].name, &mut rng)
+                            .map_err(fill_err)?;
+                    }
                 }
-                let k = if left[parity] > 0 { parity } else { 1 - parity };
-                if left[k] == 0 {
-                    break;
+                MixLayout::Ordered => {
+                    let r = rmax;
+                    let pitch = 2.0 * r * 1.02;
+                    let n = counts[0] + counts[1];
+                    let sites = lattice(&full, pitch, r, three_d, period_z.is_some(), n);
+                    let mut left = [counts[0], counts[1]];
+                    for (pos, parity) in sites {
+                        if packer.placed.len() == n {
+                            break;
+                        }
+                        let k = if left[parity] > 0 { parity } else { 1 - parity };
+                        if left[k] == 0 {
+                            break;
+                        }
+                        let kk = left[k] - 1;
+                        left[k] = kk;
+                        packer.add(pos, 0.5 * diameters[k][kk], k);
+                    }
+                    if packer.placed.len() < n {
+                        return Err(c.err(
+                            "shoe.height",
+                            Some(shoe_height),
+                            format!(
+                                "the ordered lattice holds only {} of {n} particles; make the shoe taller",
+                                packer.placed.len()
+                            ),
+                        ));
+                    }
                 }
-                let kk = left[k] - 1;
-                left[k] = kk;
-                packer.add(pos, 0.5 * diameters[k][kk], k);
             }
-            if packer.placed.len() < n {
-                return Err(c.err(
-                    "shoe.height",
-                    Some(shoe_height),
-                    format!(
-                        "the ordered lattice holds only {} of {n} particles; make the shoe taller",
-                        packer.placed.len()
-                    ),
-                ));
-            }
+            generated::store(bed_inputs, &packer.placed);
+            packer.placed
         }
-    }
+    };
 
-    let particles: Vec<ParticleSpec> = packer
-        .placed
+    let particles: Vec<ParticleSpec> = placed
         .iter()
         .enumerate()
         .map(|(id, q)| ParticleSpec {

@@ -7,6 +7,7 @@
 
 pub mod build;
 pub mod generate;
+pub mod generated;
 pub mod layout;
 pub mod presets;
 pub mod schema;
