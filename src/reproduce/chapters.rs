@@ -300,8 +300,8 @@ mod tests {
         plans(&ALL[..4], Fidelity::Full);
     }
 
-    /// The full 3-D sweeps generate beds of up to 140,000 spheres per run
-    /// while planning (minutes): run by `.ci/run` with `--ignored`.
+    /// The full 3-D sweeps generate beds of up to 140,000 spheres while
+    /// planning (about a minute): run by `.ci/run` with `--ignored`.
     #[test]
     #[ignore]
     fn every_full_3d_sweep_plans() {
