@@ -25,21 +25,33 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// A candidate particle pair: storage indices, `first` having the lower id.
+/// Its key (lower id, higher id) is read from the ids when needed: the pair
+/// loop streams this list every step, so it holds only what the loop reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Pair {
     pub first: u32,
     pub second: u32,
-    /// (lower id, higher id).
-    pub key: (u64, u64),
 }
 
-/// A candidate particle–wall pair.
+impl Pair {
+    /// (lower id, higher id).
+    pub fn key<D: Dim>(&self, p: &Particles<D>) -> (u64, u64) {
+        (p.id[self.first as usize], p.id[self.second as usize])
+    }
+}
+
+/// A candidate particle–wall pair; its key is (particle id, wall index).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct WallPair {
     pub particle: u32,
     pub wall: u32,
+}
+
+impl WallPair {
     /// (particle id, wall index).
-    pub key: (u64, u32),
+    pub fn key<D: Dim>(&self, p: &Particles<D>) -> (u64, u32) {
+        (p.id[self.particle as usize], self.wall)
+    }
 }
 
 /// Entry of a particle's adjacency: pair index and whether the particle is
@@ -56,15 +68,17 @@ struct Scratch<D: Dim> {
     pair_hist: Vec<ContactHistory<D::V>>,
     walls: Vec<WallPair>,
     wall_hist: Vec<ContactHistory<D::V>>,
+    /// Keys of the old lists, taken before the particles are reordered.
+    old_pair_keys: Vec<(u64, u64)>,
+    old_wall_keys: Vec<(u64, u32)>,
+    /// Keys of the new lists (left empty when there is no old list).
+    new_pair_keys: Vec<(u64, u64)>,
+    new_wall_keys: Vec<(u64, u32)>,
     /// Key orders of the old and the new list for the history merge.
     old_order: Vec<u32>,
     new_order: Vec<u32>,
-    /// One spare array per element type for permuting the particles.
-    tmp_u64: Vec<u64>,
-    tmp_u32: Vec<u32>,
-    tmp_f64: Vec<f64>,
-    tmp_v: Vec<D::V>,
-    tmp_a: Vec<D::A>,
+    /// Entries already moved while permuting the particles (one bit each).
+    seen: Vec<u64>,
 }
 
 impl<D: Dim> Default for Scratch<D> {
@@ -78,13 +92,13 @@ impl<D: Dim> Default for Scratch<D> {
             pair_hist: vec![],
             walls: vec![],
             wall_hist: vec![],
+            old_pair_keys: vec![],
+            old_wall_keys: vec![],
+            new_pair_keys: vec![],
+            new_wall_keys: vec![],
             old_order: vec![],
             new_order: vec![],
-            tmp_u64: vec![],
-            tmp_u32: vec![],
-            tmp_f64: vec![],
-            tmp_v: vec![],
-            tmp_a: vec![],
+            seen: vec![],
         }
     }
 }
@@ -192,31 +206,50 @@ impl Grid {
     }
 }
 
-/// `v[k] = old v[perm[k]]`, through the spare array `tmp` (which receives
-/// the old buffer, so nothing allocates once both have the working size).
-fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32], tmp: &mut Vec<T>) {
-    tmp.clear();
-    reserve_total(tmp, perm.len());
-    tmp.extend(perm.iter().map(|&k| v[k as usize]));
-    std::mem::swap(v, tmp);
+/// `v[k] = old v[perm[k]]`, in place by following the permutation's
+/// cycles (`seen` marks the entries done). No spare copy of the array: at
+/// 200,000 particles the fourteen arrays' copies would be 13 MiB of peak
+/// memory, and after the first rebuild the order barely changes, so the
+/// cycles are short.
+fn permute<T: Copy>(v: &mut [T], perm: &[u32], seen: &mut Vec<u64>) {
+    let n = perm.len();
+    seen.clear();
+    seen.resize(n.div_ceil(64), 0);
+    for start in 0..n {
+        if seen[start / 64] >> (start % 64) & 1 == 1 {
+            continue;
+        }
+        let first = v[start];
+        let mut k = start;
+        loop {
+            seen[k / 64] |= 1 << (k % 64);
+            let src = perm[k] as usize;
+            if src == start {
+                v[k] = first;
+                break;
+            }
+            v[k] = v[src];
+            k = src;
+        }
+    }
 }
 
 /// Store the particles in the order of `perm` (new index → old index).
-fn permute_particles<D: Dim>(p: &mut Particles<D>, perm: &[u32], s: &mut Scratch<D>) {
-    permute(&mut p.id, perm, &mut s.tmp_u64);
-    permute(&mut p.pos, perm, &mut s.tmp_v);
-    permute(&mut p.vel, perm, &mut s.tmp_v);
-    permute(&mut p.force, perm, &mut s.tmp_v);
-    permute(&mut p.fluid_force, perm, &mut s.tmp_v);
-    permute(&mut p.omega, perm, &mut s.tmp_a);
-    permute(&mut p.torque, perm, &mut s.tmp_a);
-    permute(&mut p.radius, perm, &mut s.tmp_f64);
-    permute(&mut p.mass, perm, &mut s.tmp_f64);
-    permute(&mut p.inv_mass, perm, &mut s.tmp_f64);
-    permute(&mut p.inv_inertia, perm, &mut s.tmp_f64);
-    permute(&mut p.material, perm, &mut s.tmp_u32);
-    permute(&mut p.species, perm, &mut s.tmp_u32);
-    permute(&mut p.band, perm, &mut s.tmp_u32);
+fn permute_particles<D: Dim>(p: &mut Particles<D>, perm: &[u32], seen: &mut Vec<u64>) {
+    permute(&mut p.id, perm, seen);
+    permute(&mut p.pos, perm, seen);
+    permute(&mut p.vel, perm, seen);
+    permute(&mut p.force, perm, seen);
+    permute(&mut p.fluid_force, perm, seen);
+    permute(&mut p.omega, perm, seen);
+    permute(&mut p.torque, perm, seen);
+    permute(&mut p.radius, perm, seen);
+    permute(&mut p.mass, perm, seen);
+    permute(&mut p.inv_mass, perm, seen);
+    permute(&mut p.inv_inertia, perm, seen);
+    permute(&mut p.material, perm, seen);
+    permute(&mut p.species, perm, seen);
+    permute(&mut p.band, perm, seen);
 }
 
 /// Verlet lists with their contact histories.
@@ -304,30 +337,33 @@ impl<D: Dim> NeighbourList<D> {
     ) {
         let n = p.len();
         let mut s = std::mem::take(&mut self.scratch);
-        // The spare arrays get their size at every rebuild, so that a first
+        // The bit set gets its size at every rebuild, so that a first
         // reordering late in a run does not allocate.
-        reserve_total(&mut s.tmp_u64, n);
-        reserve_total(&mut s.tmp_u32, n);
-        reserve_total(&mut s.tmp_f64, n);
-        reserve_total(&mut s.tmp_v, n);
-        reserve_total(&mut s.tmp_a, n);
+        reserve_total(&mut s.seen, n.div_ceil(64));
+        s.old_pair_keys.clear();
+        reserve_total(&mut s.old_pair_keys, self.pairs.len());
+        s.old_pair_keys.extend(self.pairs.iter().map(|q| q.key(p)));
+        s.old_wall_keys.clear();
+        reserve_total(&mut s.old_wall_keys, self.walls.len());
+        s.old_wall_keys.extend(self.walls.iter().map(|q| q.key(p)));
         if n > 0 {
             let grid = Grid::new(p, periodic, self.skin);
             grid.bucket(p, &mut s);
             if s.sorted.iter().enumerate().any(|(k, &i)| k as u32 != i) {
                 let perm = std::mem::take(&mut s.sorted);
-                permute_particles(p, &perm, &mut s);
+                permute_particles(p, &perm, &mut s.seen);
                 s.sorted = perm;
             }
         }
         let p = &*p;
         self.build_pairs(p, periodic, &mut s);
+        keys_of(&s.pairs, |q| q.key(p), &self.pairs, &mut s.new_pair_keys);
         merge_history(
-            &self.pairs,
+            &s.old_pair_keys,
             &self.pair_hist,
-            &s.pairs,
+            s.pairs.len(),
+            &s.new_pair_keys,
             &mut s.pair_hist,
-            |q| q.key,
             &mut s.old_order,
             &mut s.new_order,
         );
@@ -342,17 +378,17 @@ impl<D: Dim> NeighbourList<D> {
                     s.walls.push(WallPair {
                         particle: i as u32,
                         wall: w as u32,
-                        key: (p.id[i], w as u32),
                     });
                 }
             }
         }
+        keys_of(&s.walls, |q| q.key(p), &self.walls, &mut s.new_wall_keys);
         merge_history(
-            &self.walls,
+            &s.old_wall_keys,
             &self.wall_hist,
-            &s.walls,
+            s.walls.len(),
+            &s.new_wall_keys,
             &mut s.wall_hist,
-            |q| q.key,
             &mut s.old_order,
             &mut s.new_order,
         );
@@ -392,8 +428,8 @@ impl<D: Dim> NeighbourList<D> {
                 self.adj_offsets[i + 1] as usize,
             );
             self.adjacency[a..b].sort_unstable_by_key(|&e| {
-                let key = pairs[(e >> 1) as usize].key;
-                if e & 1 == 1 { key.0 } else { key.1 }
+                let q = &pairs[(e >> 1) as usize];
+                p.id[if e & 1 == 1 { q.first } else { q.second } as usize]
             });
         }
         self.wall_offsets.clear();
@@ -480,7 +516,6 @@ impl<D: Dim> NeighbourList<D> {
                                 s.pairs.push(Pair {
                                     first: a as u32,
                                     second: b as u32,
-                                    key: (p.id[a], p.id[b]),
                                 });
                             }
                         }
@@ -496,6 +531,16 @@ impl<D: Dim> NeighbourList<D> {
     }
 }
 
+/// The keys of `list` into `out`, or none when there is no `old` list to
+/// merge with (a first build needs no keys).
+fn keys_of<T, K>(list: &[T], key: impl Fn(&T) -> K, old: &[T], out: &mut Vec<K>) {
+    out.clear();
+    if !old.is_empty() {
+        reserve_total(out, list.len());
+        out.extend(list.iter().map(key));
+    }
+}
+
 /// Make room for `n` entries in all; a buffer that must grow gets half as
 /// much again to spare, so that a list whose length fluctuates around its
 /// working size stops reallocating.
@@ -505,40 +550,45 @@ pub(crate) fn reserve_total<T>(v: &mut Vec<T>, n: usize) {
     }
 }
 
-/// Give each entry of `new` the history of the same key in `old`, or a
-/// fresh history: both lists are visited in key order (through the index
-/// arrays `old_order` and `new_order`, whatever their storage order) and
-/// merged linearly. Keys are unique, so the orders are well defined.
-#[allow(clippy::too_many_arguments)]
-fn merge_history<T, K: Ord + Copy, V: Vector>(
-    old: &[T],
+/// Give each entry of the new list the history of the same key in the old
+/// one, or a fresh history: both lists are visited in key order (through
+/// the index arrays `old_order` and `new_order`, whatever their storage
+/// order) and merged linearly. Keys are unique, so the orders are well
+/// defined. Without an old list every history is fresh and `new_keys` is
+/// not read (it may be empty); otherwise it holds the `new_len` new keys.
+fn merge_history<K: Ord + Copy, V: Vector>(
+    old_keys: &[K],
     old_hist: &[ContactHistory<V>],
-    new: &[T],
+    new_len: usize,
+    new_keys: &[K],
     new_hist: &mut Vec<ContactHistory<V>>,
-    key: impl Fn(&T) -> K,
     old_order: &mut Vec<u32>,
     new_order: &mut Vec<u32>,
 ) {
-    let key_order = |list: &[T], order: &mut Vec<u32>| {
+    new_hist.clear();
+    reserve_total(new_hist, new_len);
+    new_hist.resize(new_len, ContactHistory::default());
+    if old_keys.is_empty() {
+        return;
+    }
+    debug_assert_eq!(new_keys.len(), new_len);
+    let key_order = |keys: &[K], order: &mut Vec<u32>| {
         order.clear();
-        reserve_total(order, list.len());
-        order.extend(0..list.len() as u32);
-        if !list.windows(2).all(|w| key(&w[0]) < key(&w[1])) {
-            order.sort_unstable_by_key(|&k| key(&list[k as usize]));
+        reserve_total(order, keys.len());
+        order.extend(0..keys.len() as u32);
+        if !keys.windows(2).all(|w| w[0] < w[1]) {
+            order.sort_unstable_by_key(|&k| keys[k as usize]);
         }
     };
-    key_order(old, old_order);
-    key_order(new, new_order);
-    new_hist.clear();
-    reserve_total(new_hist, new.len());
-    new_hist.resize(new.len(), ContactHistory::default());
+    key_order(old_keys, old_order);
+    key_order(new_keys, new_order);
     let mut o = 0;
     for &m in new_order.iter() {
-        let k = key(&new[m as usize]);
-        while o < old.len() && key(&old[old_order[o] as usize]) < k {
+        let k = new_keys[m as usize];
+        while o < old_keys.len() && old_keys[old_order[o] as usize] < k {
             o += 1;
         }
-        if o < old.len() && key(&old[old_order[o] as usize]) == k {
+        if o < old_keys.len() && old_keys[old_order[o] as usize] == k {
             new_hist[m as usize] = old_hist[old_order[o] as usize];
         }
     }
@@ -587,7 +637,7 @@ mod tests {
                 }
             }
             brute.sort_unstable();
-            let mut found: Vec<_> = nl.pairs.iter().map(|q| q.key).collect();
+            let mut found: Vec<_> = nl.pairs.iter().map(|q| q.key(&p)).collect();
             found.sort_unstable();
             assert_eq!(found, brute);
             assert!(!found.is_empty());

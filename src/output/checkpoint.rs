@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Bumped whenever the layout of a checkpoint changes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum AnyWorld {
@@ -105,18 +105,45 @@ pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
         path: path.display().to_string(),
         source: e,
     })?;
-    let c: Checkpoint = postcard::from_bytes(&bytes).map_err(|e| CheckpointError::Format {
+    let format_error = |detail: String| CheckpointError::Format {
         path: path.display().to_string(),
-        detail: e.to_string(),
-    })?;
-    if c.format_version != FORMAT_VERSION {
-        return Err(CheckpointError::Format {
-            path: path.display().to_string(),
-            detail: format!(
-                "format {} but this program reads {}",
-                c.format_version, FORMAT_VERSION
-            ),
-        });
+        detail,
+    };
+    // The version comes first, so that a checkpoint of another layout is
+    // named as such rather than failing to decode.
+    let (version, _) =
+        postcard::take_from_bytes::<u32>(&bytes).map_err(|e| format_error(e.to_string()))?;
+    if version != FORMAT_VERSION {
+        return Err(format_error(format!(
+            "format {version} but this program reads {FORMAT_VERSION}"
+        )));
     }
-    Ok(c)
+    postcard::from_bytes(&bytes).map_err(|e| format_error(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A checkpoint of another layout is refused by its version, before
+    /// the rest is decoded; so is a file that is not a checkpoint.
+    #[test]
+    fn other_versions_are_named() {
+        let dir = std::env::temp_dir().join(format!("diefill-ckpt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let old = dir.join("old.ckpt");
+        // Version 3 followed by bytes of a layout this program cannot read.
+        let mut bytes = postcard::to_stdvec(&3u32).unwrap();
+        bytes.extend_from_slice(&[0xff; 16]);
+        std::fs::write(&old, &bytes).unwrap();
+        let e = load(&old).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("format 3 but this program reads {FORMAT_VERSION}")),
+            "{e}"
+        );
+        let empty = dir.join("empty.ckpt");
+        std::fs::write(&empty, b"").unwrap();
+        assert!(matches!(load(&empty), Err(CheckpointError::Format { .. })));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
