@@ -257,3 +257,24 @@ fn the_default_case_runs_vacuum_and_air_from_one_bed() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("velocty"));
     assert!(!bad.exists());
 }
+
+/// `check` names the model: 2-D, full 3-D, or a thin slice with its period.
+#[test]
+fn check_names_thin_slices() {
+    let dimension = |case: &str| {
+        let o = diefill().args(["check", case]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .find(|l| l.trim_start().starts_with("dimension"))
+            .unwrap()
+            .to_string()
+    };
+    let thin = dimension("thin-slice-130um-vacuum");
+    assert!(
+        thin.contains("3d, periodic along z") && thin.contains("thin slice"),
+        "{thin}"
+    );
+    assert!(dimension("stationary-2d-260um-vacuum").ends_with("2d"));
+    assert!(dimension("two-sphere-impact-3d").ends_with("3d"));
+}

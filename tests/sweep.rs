@@ -230,6 +230,26 @@ fn changed_base_case_and_unknown_paths_are_refused() {
         text(&o)
     );
     assert!(!listed.exists());
+    // With --part, the part's runs only (plan positions 1 and 3 of 4).
+    let o = sweep_cmd(&f, &listed, &["--list", "--part", "2/2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let runs: Vec<String> = text(&o)
+        .lines()
+        .filter(|l| l.contains(" seed "))
+        .map(|l| l.split_whitespace().next().unwrap().to_string())
+        .collect();
+    assert!(
+        text(&o).contains("part 2/2: 2 of the 4 runs"),
+        "{}",
+        text(&o)
+    );
+    let all: Vec<String> = text(&sweep_cmd(&f, &listed, &["--list"]))
+        .lines()
+        .filter(|l| l.contains(" seed "))
+        .map(|l| l.split_whitespace().next().unwrap().to_string())
+        .collect();
+    assert_eq!(runs, vec![all[1].clone(), all[3].clone()]);
+    assert!(!listed.exists());
 
     let bad = tmp.path().join("bad.toml");
     fs::write(

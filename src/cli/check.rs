@@ -20,13 +20,16 @@ pub fn print(case: &Case, file: &std::path::Path) -> Result<(), SetupError> {
     let n = case.particles.len();
     let steps = (case.end_time / dt - 1e-9).ceil().max(1.0) as u64;
     println!("{}: valid", file.display());
-    println!(
-        "  dimension            {}",
-        match case.dimension {
-            Dimension::Two => "2d",
-            Dimension::Three => "3d",
-        }
-    );
+    let dimension = match (case.dimension, &case.periodic) {
+        (Dimension::Two, _) => "2d".to_string(),
+        (Dimension::Three, None) => "3d".to_string(),
+        (Dimension::Three, Some(p)) => format!(
+            "3d, periodic along {} over {:.4e} m (thin slice)",
+            ["x", "y", "z"][p.axis.min(2)],
+            p.max - p.min
+        ),
+    };
+    println!("  dimension            {dimension}");
     println!("  particles            {n}");
     println!("  walls                {}", case.walls.len());
     println!("  Rayleigh time step   {dt_c:.6e} s");

@@ -25,7 +25,7 @@ pub fn command(
     let plan = sweep::plan::load_with(file, sets)?;
     let out = out.unwrap_or_else(|| PathBuf::from("sweeps").join(&plan.name));
     if list {
-        print_plan(&plan, &out);
+        print_plan(&plan, &out, opts.part);
         return Ok(0);
     }
     if aggregate_only {
@@ -137,8 +137,9 @@ fn mpi_command(_: &sweep::Sweep, _: &Path, _: Option<usize>) -> Result<i32, CliE
     ))
 }
 
-/// `--list`: the checked plan, one line per run in plan order.
-fn print_plan(plan: &sweep::Sweep, out: &Path) {
+/// `--list`: the checked plan, one line per run in plan order; with
+/// `--part K/N` only that part's runs (the header still counts the sweep).
+fn print_plan(plan: &sweep::Sweep, out: &Path, part: Option<(usize, usize)>) {
     let beds: std::collections::BTreeSet<&str> = plan
         .runs
         .iter()
@@ -155,8 +156,22 @@ fn print_plan(plan: &sweep::Sweep, out: &Path) {
         if beds.len() == 1 { "" } else { "s" },
         out.display()
     );
-    let total: f64 = plan.runs.iter().map(|r| r.cost).sum();
-    for r in &plan.runs {
+    let runs: Vec<_> = plan
+        .runs
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| sweep::local::in_part(*i, part))
+        .map(|(_, r)| r)
+        .collect();
+    if let Some((k, n)) = part {
+        println!(
+            "  part {k}/{n}: {} of the {} runs",
+            runs.len(),
+            plan.runs.len()
+        );
+    }
+    let total: f64 = runs.iter().map(|r| r.cost).sum();
+    for r in runs {
         let bed = r
             .bed_key
             .as_deref()

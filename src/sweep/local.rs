@@ -296,6 +296,12 @@ pub struct Batch<'a> {
     pub out: &'a Path,
 }
 
+/// Whether the run at plan position `i` belongs to `--part K/N` (every
+/// N-th run from the K-th; all runs without a part).
+pub fn in_part(i: usize, part: Option<(usize, usize)>) -> bool {
+    part.is_none_or(|(k, n)| i % n == k - 1)
+}
+
 /// Run the pending runs of several sweeps together, `opts.jobs` at a time,
 /// longest first over all of them; one tally per sweep.
 pub fn run_pending_many(batches: &[Batch], opts: LocalOptions) -> Result<Vec<Tally>, SweepError> {
@@ -304,7 +310,7 @@ pub fn run_pending_many(batches: &[Batch], opts: LocalOptions) -> Result<Vec<Tal
         .map(|b| {
             (0..b.sweep.runs.len())
                 .filter(|&i| b.states[i] != RunState::Finished)
-                .filter(|&i| opts.part.is_none_or(|(k, n)| i % n == k - 1))
+                .filter(|&i| in_part(i, opts.part))
                 .collect()
         })
         .collect();
