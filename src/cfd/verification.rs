@@ -511,3 +511,81 @@ fn shear_wave_decays_at_the_viscous_rate() {
     );
     assert!(spread.1 - spread.0 < 1e-6);
 }
+
+/// The advection term u·∇u of Eq. 2.37: in a fully periodic box without
+/// gravity, a transverse wave u_y = A sin(k x) carried by a uniform
+/// u_x = U stays divergence-free at uniform pressure and obeys
+/// ∂u_y/∂t + U ∂u_y/∂x = ν ∂²u_y/∂x² exactly. The predictor's scheme for
+/// it (explicit first-order upwind advection, explicit central viscous
+/// term) multiplies the wave's complex amplitude by
+/// G = 1 − C (1 − e^(−ikh)) + D (e^(ikh) − 2 + e^(−ikh)) per step, with
+/// C = UΔt/h and D = νΔt/h² (von Neumann analysis, e.g. LeVeque 2002,
+/// §8.6); after N steps the measured amplitude and phase must be those of
+/// G^N (to 1e-6), and the phase must be the exact k U t of the continuous
+/// equation to the scheme's dispersion error, 1 % at 32 cells per
+/// wavelength.
+#[test]
+fn transverse_wave_is_advected_at_the_flow_speed() {
+    let h = 1e-3;
+    let n = 32;
+    let (mut case, spec) = gas_case(Dimension::Three, [n, 2, 2], h, [GasBoundary::Periodic; 6]);
+    case.gravity = DVec3::ZERO;
+    let dt = 1e-4;
+    let mut gas = GasPhase::new(&case, &spec, 1e-4, dt);
+    gas.interval = 1;
+    let mut p = particles3(&[]);
+    gas.couple(&mut p, 0, 0.0, dt);
+    let (u, a) = (1.0, 1e-3);
+    let k = 2.0 * PI / (n as f64 * h);
+    let g = gas.grid.clone();
+    let cells: Vec<(usize, f64)> = g
+        .interior_cells()
+        .map(|c| (c, k * g.centre(c)[0]))
+        .collect();
+    for c in 0..g.len() {
+        gas.u[0][c] = u;
+    }
+    for &(c, kx) in &cells {
+        gas.u[1][c] = a * kx.sin();
+    }
+    // u_y = |Â| sin(kx + φ) with Â = |Â| e^(iφ): the projections on
+    // sin kx and cos kx give |Â| cos φ and |Â| sin φ (a wave moved by s has
+    // φ = −k s).
+    let amplitude = |gas: &GasPhase| {
+        let (s, c) = cells.iter().fold((0.0, 0.0), |(s, c), &(cell, kx)| {
+            (s + gas.u[1][cell] * kx.sin(), c + gas.u[1][cell] * kx.cos())
+        });
+        let norm = cells.len() as f64 / 2.0;
+        ((s / norm).hypot(c / norm), c.atan2(s))
+    };
+    let (a0, phase0) = amplitude(&gas);
+    let steps = 51u64;
+    for step in 1..=steps {
+        gas.couple(&mut p, step, step as f64 * dt, dt);
+    }
+    let (a1, phase1) = amplitude(&gas);
+    let nu = MU / rho_air(&gas);
+    let (cr, d) = (u * dt / h, nu * dt / (h * h));
+    // G = 1 − C(1 − cos kh) − 2D(1 − cos kh) − i C sin kh.
+    let kh = k * h;
+    let (re, im) = (1.0 - (cr + 2.0 * d) * (1.0 - kh.cos()), -cr * kh.sin());
+    let modulus = re.hypot(im).powi(steps as i32);
+    let phase = im.atan2(re) * steps as f64;
+    let exact_phase = -k * u * steps as f64 * dt;
+    println!(
+        "advected wave: |A|/A0 {:.6} (scheme {modulus:.6}), phase {:.5} rad (scheme {phase:.5}, exact −kUt {exact_phase:.5})",
+        a1 / a0,
+        phase1 - phase0
+    );
+    assert!(
+        ((a1 / a0) / modulus - 1.0).abs() < 1e-6,
+        "{} vs {modulus}",
+        a1 / a0
+    );
+    assert!(
+        (phase1 - phase0 - phase).abs() < 1e-6,
+        "{} vs {phase}",
+        phase1 - phase0
+    );
+    assert!(((phase1 - phase0) / exact_phase - 1.0).abs() < 0.01);
+}
