@@ -78,6 +78,11 @@ pub struct World<D: Dim> {
 /// pool.)
 pub const PARALLEL_MIN: usize = 2048;
 
+/// The same for the wall loop, whose candidates cost several times a pair's
+/// (the wall's proximity and velocity per candidate): the few thousand
+/// wall candidates of a die or a benchmark box are worth splitting.
+pub const PARALLEL_MIN_WALLS: usize = 256;
+
 /// Neighbour skin as a fraction of the largest particle diameter.
 pub const SKIN_FRACTION: f64 = 0.1;
 
@@ -422,7 +427,7 @@ impl<D: Dim> Stepper<D> {
             .par_chunks(LANES)
             .zip(nl.wall_hist.par_chunks_mut(LANES))
             .zip(self.wall_slots.par_chunks_mut(LANES))
-            .with_min_len(PARALLEL_MIN / LANES)
+            .with_min_len(PARALLEL_MIN_WALLS / LANES)
             .for_each_init(Batch::default, |batch, ((cands, hist), slots)| {
                 batch.len = 0;
                 for (k, ((q, h), slot)) in cands
