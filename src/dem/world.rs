@@ -537,30 +537,58 @@ impl<D: Dim> Stepper<D> {
         let dt = w.dt;
         let g = w.gravity;
         let periodic = w.periodic;
+        // In vacuum the fluid force is zero throughout: it is not read (one
+        // stream fewer in a stage that is bound by memory traffic).
+        let gas = w.gas.is_some();
         let p = &mut w.particles;
         let owned = p.owned;
-        let any_bad = (
-            p.vel[..owned].par_iter_mut(),
-            p.pos[..owned].par_iter_mut(),
-            p.omega[..owned].par_iter_mut(),
-            p.force[..owned].par_iter(),
-            p.fluid_force[..owned].par_iter(),
-            p.torque[..owned].par_iter(),
-            p.inv_mass[..owned].par_iter(),
-            p.inv_inertia[..owned].par_iter(),
-        )
-            .into_par_iter()
-            .with_min_len(PARALLEL_MIN)
-            .map(|(v, x, om, f, ff, tq, im, ii)| {
-                *v += (*f + *ff) * (*im * dt) + g * dt;
+        let update =
+            |v: &mut D::V, x: &mut D::V, om: &mut D::A, f: D::V, tq: D::A, im: f64, ii: f64| {
+                *v += f * (im * dt) + g * dt;
                 *x += *v * dt;
-                *om += *tq * (*ii * dt);
+                *om += tq * (ii * dt);
                 if let Some(per) = &periodic {
                     per.wrap(x);
                 }
                 !(x.is_finite() && v.is_finite())
-            })
-            .reduce(|| false, |a, b| a | b);
+            };
+        let (vel, pos, omega) = (
+            &mut p.vel[..owned],
+            &mut p.pos[..owned],
+            &mut p.omega[..owned],
+        );
+        let (force, torque) = (&p.force[..owned], &p.torque[..owned]);
+        let (inv_mass, inv_inertia) = (&p.inv_mass[..owned], &p.inv_inertia[..owned]);
+        let any_bad = if gas {
+            (
+                vel.par_iter_mut(),
+                pos.par_iter_mut(),
+                omega.par_iter_mut(),
+                force.par_iter(),
+                p.fluid_force[..owned].par_iter(),
+                torque.par_iter(),
+                inv_mass.par_iter(),
+                inv_inertia.par_iter(),
+            )
+                .into_par_iter()
+                .with_min_len(PARALLEL_MIN)
+                .map(|(v, x, om, f, ff, tq, im, ii)| update(v, x, om, *f + *ff, *tq, *im, *ii))
+                .reduce(|| false, |a, b| a | b)
+        } else {
+            (
+                vel.par_iter_mut(),
+                pos.par_iter_mut(),
+                omega.par_iter_mut(),
+                force.par_iter(),
+                torque.par_iter(),
+                inv_mass.par_iter(),
+                inv_inertia.par_iter(),
+            )
+                .into_par_iter()
+                .with_min_len(PARALLEL_MIN)
+                .map(|(v, x, om, f, tq, im, ii)| update(v, x, om, *f, *tq, *im, *ii))
+                .reduce(|| false, |a, b| a | b)
+        };
         w.time = (w.step + 1) as f64 * dt;
         w.step += 1;
         self.timings.integrate += clock.elapsed();
