@@ -891,11 +891,7 @@ mod tests {
     /// key in the table is one of the scenario's.
     #[test]
     fn scenario_table_matches_the_schema() {
-        let mut p = crate::scenario::presets::all()
-            .into_iter()
-            .find(|p| p.name == "stationary-2d-polydisperse-130um-air")
-            .unwrap()
-            .scenario;
+        let mut p = crate::scenario::presets::find("stationary-2d-polydisperse-130um-air").unwrap();
         p.thickness = Some(1e-3);
         p.shoe.height = Some(1e-2);
         p.shoe.clearance = Some(1e-4);

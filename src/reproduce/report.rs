@@ -1140,11 +1140,7 @@ mod tests {
     use crate::scenario::presets;
 
     fn preset(name: &str) -> Scenario {
-        presets::all()
-            .into_iter()
-            .find(|p| p.name == name)
-            .unwrap()
-            .scenario
+        presets::find(name).unwrap()
     }
 
     fn row(sweep: &str, s: Scenario, summary: Value) -> Row {

@@ -421,100 +421,104 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
         &counts,
         shoe_height,
     );
+    let generate = || -> Result<Vec<super::generate::Placed>, CaseError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+        let mut packer = Packer::new(rmax, three_d, period_z, &full);
+        match s.mixture.layout {
+            MixLayout::Random => {
+                for (k, ds) in diameters.iter().enumerate() {
+                    let mut radii: Vec<f64> = ds.iter().map(|d| 0.5 * d).collect();
+                    radii.shuffle(&mut rng);
+                    radii.sort_by(|a, b| b.partial_cmp(a).unwrap());
+                    packer
+                        .random_fill(&full, &radii, k, &s.powder[k].name, &mut rng)
+                        .map_err(fill_err)?;
+                }
+            }
+            MixLayout::BiColumn => {
+                for (k, ds) in diameters.iter().enumerate() {
+                    let mut r = full;
+                    if k == 0 {
+                        r.max[0] = mid_x;
+                    } else {
+                        r.min[0] = mid_x;
+                    }
+                    let radii: Vec<f64> = ds.iter().map(|d| 0.5 * d).collect();
+                    packer
+                        .random_fill(&r, &radii, k, &s.powder[k].name, &mut rng)
+                        .map_err(fill_err)?;
+                }
+            }
+            MixLayout::BiLayerHl | MixLayout::BiLayerLh => {
+                let heavy = if s.powder[0].density >= s.powder[1].density {
+                    0
+                } else {
+                    1
+                };
+                let top = if s.mixture.layout == MixLayout::BiLayerHl {
+                    heavy
+                } else {
+                    1 - heavy
+                };
+                let bottom = 1 - top;
+                let vol = |k: usize| {
+                    diameters[k]
+                        .iter()
+                        .map(|d| d.powi(if three_d { 3 } else { 2 }))
+                        .sum::<f64>()
+                };
+                let split = layout.die_top + shoe_height * vol(bottom) / (vol(0) + vol(1));
+                for k in [bottom, top] {
+                    let mut r = full;
+                    if k == bottom {
+                        r.max[1] = split;
+                    } else {
+                        r.min[1] = split;
+                    }
+                    let radii: Vec<f64> = diameters[k].iter().map(|d| 0.5 * d).collect();
+                    packer
+                        .random_fill(&r, &radii, k, &s.powder[k].name, &mut rng)
+                        .map_err(fill_err)?;
+                }
+            }
+            MixLayout::Ordered => {
+                let r = rmax;
+                let pitch = 2.0 * r * 1.02;
+                let n = counts[0] + counts[1];
+                let sites = lattice(&full, pitch, r, three_d, period_z.is_some(), n);
+                let mut left = [counts[0], counts[1]];
+                for (pos, parity) in sites {
+                    if packer.placed.len() == n {
+                        break;
+                    }
+                    let k = if left[parity] > 0 { parity } else { 1 - parity };
+                    if left[k] == 0 {
+                        break;
+                    }
+                    let kk = left[k] - 1;
+                    left[k] = kk;
+                    packer.add(pos, 0.5 * diameters[k][kk], k);
+                }
+                if packer.placed.len() < n {
+                    return Err(c.err(
+                        "shoe.height",
+                        Some(shoe_height),
+                        format!(
+                            "the ordered lattice holds only {} of {n} particles; make the shoe taller",
+                            packer.placed.len()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(packer.placed)
+    };
     let placed = match generated::lookup(&bed_inputs) {
         Some(placed) => placed,
         None => {
-            let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
-            let mut packer = Packer::new(rmax, three_d, period_z, &full);
-            match s.mixture.layout {
-                MixLayout::Random => {
-                    for (k, ds) in diameters.iter().enumerate() {
-                        let mut radii: Vec<f64> = ds.iter().map(|d| 0.5 * d).collect();
-                        radii.shuffle(&mut rng);
-                        radii.sort_by(|a, b| b.partial_cmp(a).unwrap());
-                        packer
-                            .random_fill(&full, &radii, k, &s.powder[k].name, &mut rng)
-                            .map_err(fill_err)?;
-                    }
-                }
-                MixLayout::BiColumn => {
-                    for (k, ds) in diameters.iter().enumerate() {
-                        let mut r = full;
-                        if k == 0 {
-                            r.max[0] = mid_x;
-                        } else {
-                            r.min[0] = mid_x;
-                        }
-                        let radii: Vec<f64> = ds.iter().map(|d| 0.5 * d).collect();
-                        packer
-                            .random_fill(&r, &radii, k, &s.powder[k].name, &mut rng)
-                            .map_err(fill_err)?;
-                    }
-                }
-                MixLayout::BiLayerHl | MixLayout::BiLayerLh => {
-                    let heavy = if s.powder[0].density >= s.powder[1].density {
-                        0
-                    } else {
-                        1
-                    };
-                    let top = if s.mixture.layout == MixLayout::BiLayerHl {
-                        heavy
-                    } else {
-                        1 - heavy
-                    };
-                    let bottom = 1 - top;
-                    let vol = |k: usize| {
-                        diameters[k]
-                            .iter()
-                            .map(|d| d.powi(if three_d { 3 } else { 2 }))
-                            .sum::<f64>()
-                    };
-                    let split = layout.die_top + shoe_height * vol(bottom) / (vol(0) + vol(1));
-                    for k in [bottom, top] {
-                        let mut r = full;
-                        if k == bottom {
-                            r.max[1] = split;
-                        } else {
-                            r.min[1] = split;
-                        }
-                        let radii: Vec<f64> = diameters[k].iter().map(|d| 0.5 * d).collect();
-                        packer
-                            .random_fill(&r, &radii, k, &s.powder[k].name, &mut rng)
-                            .map_err(fill_err)?;
-                    }
-                }
-                MixLayout::Ordered => {
-                    let r = rmax;
-                    let pitch = 2.0 * r * 1.02;
-                    let n = counts[0] + counts[1];
-                    let sites = lattice(&full, pitch, r, three_d, period_z.is_some(), n);
-                    let mut left = [counts[0], counts[1]];
-                    for (pos, parity) in sites {
-                        if packer.placed.len() == n {
-                            break;
-                        }
-                        let k = if left[parity] > 0 { parity } else { 1 - parity };
-                        if left[k] == 0 {
-                            break;
-                        }
-                        let kk = left[k] - 1;
-                        left[k] = kk;
-                        packer.add(pos, 0.5 * diameters[k][kk], k);
-                    }
-                    if packer.placed.len() < n {
-                        return Err(c.err(
-                            "shoe.height",
-                            Some(shoe_height),
-                            format!(
-                                "the ordered lattice holds only {} of {n} particles; make the shoe taller",
-                                packer.placed.len()
-                            ),
-                        ));
-                    }
-                }
-            }
-            generated::store(bed_inputs, &packer.placed);
-            packer.placed
+            let placed = generate()?;
+            generated::store(bed_inputs, &placed);
+            placed
         }
     };
 

@@ -84,11 +84,7 @@ mod tests {
     use std::path::Path;
 
     fn preset(name: &str) -> Scenario {
-        presets::all()
-            .into_iter()
-            .find(|p| p.name == name)
-            .unwrap_or_else(|| panic!("no preset {name}"))
-            .scenario
+        presets::find(name).unwrap_or_else(|| panic!("no preset {name}"))
     }
 
     fn spheres(c: &Case) -> Vec<(u64, [u64; 3], u64, usize)> {

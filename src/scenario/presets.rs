@@ -75,6 +75,14 @@ fn um(d: f64) -> String {
     format!("{}um", (d * 1e6).round())
 }
 
+/// The built-in scenario called `name`.
+pub fn find(name: &str) -> Option<Scenario> {
+    all()
+        .into_iter()
+        .find(|p| p.name == name)
+        .map(|p| p.scenario)
+}
+
 /// Every built-in scenario.
 pub fn all() -> Vec<ScenarioPreset> {
     let mut out = vec![];
