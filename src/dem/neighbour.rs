@@ -600,6 +600,32 @@ mod tests {
     use crate::dem::dim::Dim3;
     use glam::DVec3;
 
+    /// The in-place permutation gives `v[k] = old v[perm[k]]`, as a copy
+    /// through a second array would, for a scrambled permutation with cycles
+    /// of every length and fixed points, and reuses its bit set.
+    #[test]
+    fn in_place_permutation_matches_a_gather() {
+        let n = 1000usize;
+        let mut perm: Vec<u32> = (0..n as u32).collect();
+        let mut state = 7u64;
+        for k in (1..n).rev() {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            if k % 7 != 0 {
+                perm.swap(k, (state >> 33) as usize % (k + 1));
+            }
+        }
+        let old: Vec<u64> = (0..n as u64).map(|k| k * 31 + 5).collect();
+        let want: Vec<u64> = perm.iter().map(|&k| old[k as usize]).collect();
+        let mut seen = vec![];
+        for _ in 0..2 {
+            let mut v = old.clone();
+            permute(&mut v, &perm, &mut seen);
+            assert_eq!(v, want);
+        }
+    }
+
     /// The linked-cell search finds exactly the pairs an O(N²) search finds,
     /// with and without a periodic axis.
     #[test]
