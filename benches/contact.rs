@@ -100,6 +100,18 @@ fn contact_law(c: &mut Criterion) {
                 black_box(batch.forces::<DVec3>(LANES - 1))
             })
         });
+        // The law alone: the kernel has no branches, so its cost does not
+        // depend on the histories it keeps advancing.
+        g.bench_function(format!("kernel_only_{path:?}"), |b| {
+            let mut batch = Batch::default();
+            for (i, (k, pc, h)) in cases.iter().enumerate() {
+                batch.push(i as u32, 0.0, k, pc, h);
+            }
+            b.iter(|| {
+                batch.run_on::<DVec3>(path);
+                black_box(batch.forces::<DVec3>(LANES - 1))
+            })
+        });
     }
     g.finish();
 }

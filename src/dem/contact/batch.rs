@@ -78,7 +78,27 @@ pub struct Batch {
     spin: [[[f64; LANES]; 3]; 2],
     radius: [[f64; LANES]; 2],
     mass: [[f64; LANES]; 2],
+    st: Stages,
     dt: f64,
+}
+
+/// Values one pass of the law hands to a later one (see [`law`]).
+#[derive(Debug, Clone)]
+struct Stages {
+    f_n: [f64; LANES],
+    radius: [f64; LANES],
+    stiffness: [f64; LANES],
+    t3: [f64; LANES],
+    /// 1 or 0 (a flag as a lane value, which vectorises).
+    no_slip: [f64; LANES],
+    theta: [f64; LANES],
+    f: [f64; LANES],
+    ds: [f64; LANES],
+    mu_dfn: [f64; LANES],
+    state1: [f64; LANES],
+    kt: [f64; LANES],
+    /// 1 or 0.
+    sliding: [f64; LANES],
 }
 
 impl Default for Batch {
@@ -113,6 +133,20 @@ impl Default for Batch {
             spin: [[z; 3]; 2],
             radius: [z; 2],
             mass: [z; 2],
+            st: Stages {
+                f_n: z,
+                radius: z,
+                stiffness: z,
+                t3: z,
+                no_slip: z,
+                theta: z,
+                f: z,
+                ds: z,
+                mu_dfn: z,
+                state1: z,
+                kt: z,
+                sliding: z,
+            },
             dt: 0.0,
         }
     }
@@ -545,27 +579,42 @@ fn pair_kinematics<const K: usize>(b: &mut Batch) {
     }
 }
 
-/// The law for every lane.
+/// The law for every lane, in five passes over the lanes. One pass for
+/// the whole law would be a loop body of some 450 instructions whose
+/// chain of dependent divisions and square roots (rotation, axis,
+/// cube root, friction cap, dashpots) is longer than the out-of-order
+/// window, so one group of lanes could not start before the previous one
+/// ended; short passes let consecutive groups overlap. The intermediate
+/// values pass through [`Stages`] (in L1), which changes no bit.
 #[inline(always)]
 fn law<const K: usize>(b: &mut Batch, pairs: bool) {
+    // 1. TangentialHistory::rotate_for_advance (the force) and Hertz.
     for l in 0..b.len {
         let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
-        let dd: [f64; K] = std::array::from_fn(|c| b.d_delta_t[c][l]);
-        let mut ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
-        let mut axis: [f64; K] = std::array::from_fn(|c| b.axis[c][l]);
-        let state0 = b.state[l];
-        let (mu, beta, m_star, inv_dt) = (b.friction[l], b.beta[l], b.m_star[l], b.inv_dt[l]);
-
-        // TangentialHistory::rotate_for_advance: the force...
+        let ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
         let m2 = dot(&ft, &ft);
         let ftn = dot(&ft, &n);
         let p: [f64; K] = std::array::from_fn(|c| ft[c] - n[c] * ftn);
         let p2 = dot(&p, &p);
         let s = (m2 / p2).sqrt();
         for c in 0..K {
-            ft[c] = select(m2 > 0.0, select(p2 > 0.0, p[c] * s, 0.0), ft[c]);
+            b.ft[c][l] = select(m2 > 0.0, select(p2 > 0.0, p[c] * s, 0.0), ft[c]);
         }
-        // ... and the axis, unless advance redefines it: rotated into the
+        let normal = hertz::hertz(b.e_star[l], b.r_star[l], b.overlap[l]);
+        b.st.f_n[l] = normal.force;
+        b.st.radius[l] = normal.radius;
+        b.st.stiffness[l] = normal.stiffness;
+    }
+
+    // 2. TangentialHistory::advance up to the cube root's argument.
+    for l in 0..b.len {
+        let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
+        let dd: [f64; K] = std::array::from_fn(|c| b.d_delta_t[c][l]);
+        let ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
+        let mut axis: [f64; K] = std::array::from_fn(|c| b.axis[c][l]);
+        let state0 = b.state[l];
+        let mu = b.friction[l];
+        // The axis, unless advance redefines it: rotated into the
         // tangent plane (rotate_axis) when `turn`, then, in loading, the
         // force's or else the increment's direction (advance). Each is
         // v (1/√(v·v)) and at most one of them survives, so one
@@ -577,16 +626,10 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
         let a: [f64; K] = std::array::from_fn(|c| axis[c] - n[c] * an);
         let a2 = dot(&a, &a);
 
-        // Hertz.
-        let normal = hertz::hertz(b.e_star[l], b.r_star[l], b.overlap[l]);
-        let f_n = normal.force;
+        let f_n = b.st.f_n[l];
         let dfn = f_n - b.normal_force[l];
-
-        // TangentialHistory::advance.
         let mu_fn = mu * f_n;
-        let k0 = 8.0 * b.g_star[l] * normal.radius;
-        let limit = mu * f_n;
-        let no_friction = (mu_fn <= 0.0) | (limit <= 0.0);
+        let k0 = 8.0 * b.g_star[l] * b.st.radius[l];
         let mu_dfn = mu * dfn;
         let mut ft_star = b.ft_star[l] + mu_dfn;
         let mut ft_2star = b.ft_2star[l] - mu_dfn;
@@ -601,11 +644,10 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
             let v = select(fresh, select(from_force, ft[c], dd[c]), a[c]);
             let rotated = select(turn, select(a2 > 0.0, v * inv, 0.0), axis[c]);
             axis[c] = select(fresh, v * inv, rotated);
+            b.axis[c][l] = axis[c];
         }
         let f = dot(&ft, &axis);
         let ds = dot(&dd, &axis);
-        let perp_old: [f64; K] = std::array::from_fn(|c| ft[c] - axis[c] * f);
-        let perp_inc: [f64; K] = std::array::from_fn(|c| dd[c] - axis[c] * ds);
 
         let to_unloading = ((state0 == LOADING) | (state0 == RELOADING)) & (ds < 0.0);
         let to_reloading = (state0 == UNLOADING) & (ds > 0.0);
@@ -624,7 +666,40 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
         let num = select(loading1, f + mu_dfn, u + 2.0 * mu_dfn);
         let den = select(loading1, mu_fn, 2.0 * mu_fn);
         let t3 = 1.0 - num / den;
-        let theta = select(no_slip, 1.0, cbrt_select(t3.clamp(0.0, 1.0)));
+        b.st.t3[l] = select(no_slip, 1.0, t3.clamp(0.0, 1.0));
+        b.st.no_slip[l] = select(no_slip, 1.0, 0.0);
+        b.st.f[l] = f;
+        b.st.ds[l] = ds;
+        b.st.mu_dfn[l] = mu_dfn;
+        b.st.state1[l] = state1;
+        b.ft_star[l] = ft_star;
+        b.ft_2star[l] = ft_2star;
+    }
+
+    // 3. The cube root (θ = 1 without slip: its argument is then unused).
+    for l in 0..b.len {
+        b.st.theta[l] = select(b.st.no_slip[l] != 0.0, 1.0, cbrt_select(b.st.t3[l]));
+    }
+
+    // 4. The new force, the friction cap and the stored history.
+    for l in 0..b.len {
+        let dd: [f64; K] = std::array::from_fn(|c| b.d_delta_t[c][l]);
+        let ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
+        let axis: [f64; K] = std::array::from_fn(|c| b.axis[c][l]);
+        let (f, ds, theta, mu_dfn) = (b.st.f[l], b.st.ds[l], b.st.theta[l], b.st.mu_dfn[l]);
+        let state1 = b.st.state1[l];
+        let ft_star = b.ft_star[l];
+        let ft_2star = b.ft_2star[l];
+        let mu = b.friction[l];
+        let f_n = b.st.f_n[l];
+        let mu_fn = mu * f_n;
+        let k0 = 8.0 * b.g_star[l] * b.st.radius[l];
+        let limit = mu * f_n;
+        let no_friction = (mu_fn <= 0.0) | (limit <= 0.0);
+        let perp_old: [f64; K] = std::array::from_fn(|c| ft[c] - axis[c] * f);
+        let perp_inc: [f64; K] = std::array::from_fn(|c| dd[c] - axis[c] * ds);
+
+        let unloading = state1 == UNLOADING;
         let kt = k0 * theta;
         let sign = select(unloading, -1.0, 1.0);
         let f_new = f + kt * ds + sign * (1.0 - theta) * mu_dfn;
@@ -642,8 +717,8 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
         let state3 = select(sliding, LOADING, state2);
 
         // No normal load to carry friction: nothing is stored.
-        let sliding = sliding | no_friction;
-        let kt = select(no_friction, 0.0, kt);
+        b.st.sliding[l] = select(sliding | no_friction, 1.0, 0.0);
+        b.st.kt[l] = select(no_friction, 0.0, kt);
         for c in 0..K {
             b.ft[c][l] = select(no_friction, 0.0, ft_new[c]);
             b.axis[c][l] = select(no_friction, 0.0, axis[c]);
@@ -652,19 +727,24 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
         b.ft_2star[l] = select(no_friction, 0.0, ft_2star);
         b.state[l] = select(no_friction, LOADING, state3);
         b.normal_force[l] = f_n;
+    }
 
-        // Dashpots.
+    // 5. Dashpots and the forces.
+    for l in 0..b.len {
+        let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
+        let (beta, m_star, inv_dt) = (b.beta[l], b.m_star[l], b.inv_dt[l]);
         let f_nd = damping::dashpot(
             beta,
             m_star,
-            normal.stiffness.max(0.0),
+            b.st.stiffness[l].max(0.0),
             b.d_overlap[l],
             inv_dt,
         );
-        let c_t = damping::dashpot(beta, m_star, kt, 1.0, inv_dt);
-        let push = -(f_n + f_nd);
+        let c_t = damping::dashpot(beta, m_star, b.st.kt[l], 1.0, inv_dt);
+        let push = -(b.st.f_n[l] + f_nd);
+        let sliding = b.st.sliding[l] != 0.0;
         for c in 0..K {
-            let t_d = select(sliding, 0.0, dd[c] * c_t);
+            let t_d = select(sliding, 0.0, b.d_delta_t[c][l] * c_t);
             let t = -(b.ft[c][l] + t_d);
             b.tangential_on_first[c][l] = t;
             b.on_first[c][l] = n[c] * push + t;
