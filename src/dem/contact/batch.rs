@@ -743,11 +743,11 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
         let c_t = damping::dashpot(beta, m_star, b.st.kt[l], 1.0, inv_dt);
         let push = -(b.st.f_n[l] + f_nd);
         let sliding = b.st.sliding[l] != 0.0;
-        for c in 0..K {
+        for (c, &nc) in n.iter().enumerate() {
             let t_d = select(sliding, 0.0, b.d_delta_t[c][l] * c_t);
             let t = -(b.ft[c][l] + t_d);
             b.tangential_on_first[c][l] = t;
-            b.on_first[c][l] = n[c] * push + t;
+            b.on_first[c][l] = nc * push + t;
         }
         if pairs {
             // n × F_t, as glam's cross product (2-D: the z component).
