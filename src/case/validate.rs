@@ -583,7 +583,9 @@ impl Checker<'_> {
         let f = |key| FieldPath::new("walls", i, key);
         let shape = self.wall_shape(i, w)?;
         let velocity = self.planar(f("velocity"), w.velocity)?;
-        let start_time = self.finite(f("start_time"), w.start_time)?;
+        // A run starts at t = 0 with every wall where its case puts it: a
+        // start before 0 would have it moved already, a jump at t = 0.
+        let start_time = self.non_negative(f("start_time"), w.start_time, "seconds")?;
         let stop_time = self.finite(f("stop_time"), w.stop_time)?;
         if start_time > stop_time {
             return Err(self.bad(
@@ -810,7 +812,7 @@ impl Checker<'_> {
     }
 
     fn gas(&self, raw: &RawGas) -> Checked<GasSpec> {
-        let start_time = self.finite("gas.start_time", raw.start_time)?;
+        let start_time = self.non_negative("gas.start_time", raw.start_time, "seconds")?;
         let origin = self.vec3("gas.origin", raw.origin)?;
         let mut cells = [0usize; 3];
         for (axis, &n) in raw.cells.iter().enumerate() {
@@ -2200,6 +2202,15 @@ vtk = true
             "must be >= 0 (J/m²)",
         );
         accepts(t, |r| r.materials[0].friction = 0.0);
+        // As documented (reference: "≥ 0"): a wall that started moving
+        // before t = 0 would start the run displaced.
+        rejects(
+            t,
+            |r| r.walls[1].start_time = -1e-5,
+            "walls[1].start_time",
+            "must be >= 0 (seconds)",
+        );
+        accepts(t, |r| r.walls[1].start_time = 0.0);
     }
 
     #[test]
@@ -2895,6 +2906,12 @@ vtk = true
             |r| gas(r).start_time = f64::NAN,
             "gas.start_time",
             "finite",
+        );
+        rejects(
+            t,
+            |r| gas(r).start_time = -1e-4,
+            "gas.start_time",
+            "must be >= 0 (seconds)",
         );
         rejects(
             t,
