@@ -440,20 +440,15 @@ impl Path {
     pub fn detected() -> Path {
         let code = DETECTED.load(Ordering::Relaxed);
         let from = |c: u8| match c {
-            2 => Path::Avx512,
-            1 => Path::Avx2,
+            c if c == Path::Avx512 as u8 => Path::Avx512,
+            c if c == Path::Avx2 as u8 => Path::Avx2,
             _ => Path::Baseline,
         };
         if code != u8::MAX {
             return from(code);
         }
         let best = Path::available().last().unwrap_or(Path::Baseline);
-        let c = match best {
-            Path::Baseline => 0,
-            Path::Avx2 => 4,
-            Path::Avx512 => 2,
-        };
-        DETECTED.store(c, Ordering::Relaxed);
+        DETECTED.store(best as u8, Ordering::Relaxed);
         best
     }
 }
@@ -915,6 +910,15 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&c| c > 100), "branches seen: {seen:?}");
+    }
+
+    /// The kernel chosen (first call, then from the cache) is the widest
+    /// the CPU has.
+    #[test]
+    fn detected_is_the_widest_available() {
+        let widest = Path::available().last().unwrap();
+        assert_eq!(Path::detected(), widest);
+        assert_eq!(Path::detected(), widest);
     }
 
     #[test]
