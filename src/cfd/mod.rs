@@ -20,14 +20,11 @@
 
 pub mod coupling;
 pub mod di_felice;
+pub(crate) mod fixtures;
 pub mod grid;
 pub mod pcg;
 pub mod punch;
 pub mod solver;
-#[cfg(test)]
-pub mod test_support;
-#[cfg(test)]
-mod verification;
 pub mod void_fraction;
 
 use crate::case::{Case, Dimension, GasSpec, WallShape};

@@ -169,7 +169,7 @@ impl GasPhase {
 mod tests {
     use crate::case::{Dimension, GasBoundary};
     use crate::cfd::GasPhase;
-    use crate::cfd::test_support::{gas_case, particles3};
+    use crate::cfd::fixtures::{gas_case, particles3};
 
     /// The solid volume is conserved exactly as a sphere crosses a cell
     /// face, and it is shared in proportion to the overlap of its cube
@@ -211,7 +211,7 @@ mod tests {
         let mut gas = GasPhase::new(&case, &spec, d, 1e-7);
         let r = 0.5 * d;
         let vol = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-        let p = crate::cfd::test_support::particles2(&[([1.05e-3, 1.5e-3], r)]);
+        let p = crate::cfd::fixtures::particles2(&[([1.05e-3, 1.5e-3], r)]);
         gas.deposit(&p);
         let g = &gas.grid;
         let own = g.interior(1, 1, 0);

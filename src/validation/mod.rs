@@ -3,12 +3,13 @@
 //!
 //! Every check drives the real code path — a typed [`Case`](crate::case::Case)
 //! built here, [`World::from_case`](crate::dem::world::World::from_case), the
-//! [`Stepper`](crate::dem::world::Stepper) — or, for quasi-static laws, the
-//! contact law functions themselves, and compares one measured number with
-//! a published or analytical reference. References that have no closed
-//! form (the damped Hertz restitution, the elastic oblique impact) are
-//! computed by independent integrators written in this module, never by the
-//! code under test.
+//! [`Stepper`](crate::dem::world::Stepper), the gas phase's coupling step
+//! [`GasPhase::couple`](crate::cfd::GasPhase::couple) — or, for
+//! quasi-static laws, the contact law functions themselves, and compares
+//! one measured number with a published or analytical reference.
+//! References that have no closed form (the damped Hertz restitution, the
+//! elastic oblique impact) are computed by independent integrators written
+//! in this module, never by the code under test.
 //!
 //! | file | what it checks |
 //! |---|---|
@@ -19,12 +20,14 @@
 //! | [`jkr`] | JKR pull-off, separation point, hanging sphere |
 //! | [`rolling`] | sphere on an incline: rolling and sliding |
 //! | [`rest`] | a packed bed at rest stays at rest |
+//! | [`gas`] | gas phase: Di Felice terminal velocity, vacuum free fall, fixed-bed Δp, closed-box mass and relaxation, hydrostatic rest, suction, shear-wave decay, wave advection |
 //!
-//! `run_suite(true)` is the quick suite (seconds in a debug build), run by
+//! `run_suite(true)` is the quick suite (seconds in a release build), run by
 //! `cargo test` through one unit test per check family; `run_suite(false)`
 //! uses finer steps, more cases and longer runs (`diefill validate`).
 
 mod common;
+pub mod gas;
 pub mod hertz_impact;
 pub mod jkr;
 pub mod mindlin;
@@ -155,6 +158,7 @@ pub fn run_suite(quick: bool) -> Vec<Check> {
     out.extend(jkr::checks(quick));
     out.extend(rolling::checks(quick));
     out.extend(rest::checks(quick));
+    out.extend(gas::checks(quick));
     out
 }
 

@@ -1,4 +1,7 @@
-//! Small cases and particle sets for the gas-phase unit tests.
+//! Small gas cases and particle sets built in code, for the gas
+//! verification family ([`crate::validation::gas`]) and the gas-phase unit
+//! tests. Crate-internal: a case here is a fixed input, so a case that does
+//! not parse is a bug in this file (it panics), never bad user input.
 
 use crate::case::{Case, Dimension, GasBoundary, GasSpec, parse_case};
 use crate::dem::dim::{Dim2, Dim3};
