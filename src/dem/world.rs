@@ -261,21 +261,6 @@ struct PairSlot<D: Dim> {
     half_overlap: f64,
 }
 
-/// What the pair loop reads of one particle, copied together once a step.
-/// Read from the particle arrays, a pair's two bodies would be six
-/// separate streams each (position, velocity, spin, radius, mass,
-/// material), more than the hardware prefetchers follow at once; packed,
-/// each body is one or two cache lines.
-#[derive(Debug, Clone, Copy, Default)]
-struct Body<D: Dim> {
-    pos: D::V,
-    vel: D::V,
-    omega: D::A,
-    radius: f64,
-    mass: f64,
-    material: u32,
-}
-
 #[derive(Debug, Clone, Copy, Default)]
 struct WallSlot<D: Dim> {
     force: D::V,
@@ -324,7 +309,6 @@ fn pair_kinematics<D: Dim>(
 /// Advances a [`World`]; owns only scratch memory and timers.
 #[derive(Debug, Default)]
 pub struct Stepper<D: Dim> {
-    bodies: Vec<Body<D>>,
     pair_slots: Vec<PairSlot<D>>,
     wall_slots: Vec<WallSlot<D>>,
     pub timings: StageTimings,
@@ -333,7 +317,6 @@ pub struct Stepper<D: Dim> {
 impl<D: Dim> Stepper<D> {
     pub fn new() -> Self {
         Stepper {
-            bodies: vec![],
             pair_slots: vec![],
             wall_slots: vec![],
             timings: StageTimings::default(),
@@ -362,23 +345,6 @@ impl<D: Dim> Stepper<D> {
         self.timings.neighbour += c1 - clock;
 
         let p = &w.particles;
-        reserve_total(&mut self.bodies, p.len());
-        self.bodies.resize(p.len(), Body::default());
-        self.bodies
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(PARALLEL_MIN)
-            .for_each(|(i, b)| {
-                *b = Body {
-                    pos: p.pos[i],
-                    vel: p.vel[i],
-                    omega: p.omega[i],
-                    radius: p.radius[i],
-                    mass: p.mass[i],
-                    material: p.material[i],
-                }
-            });
-        let bodies = &self.bodies;
         let table = &w.table;
         let periodic = &w.periodic;
         nl.pairs
@@ -395,15 +361,15 @@ impl<D: Dim> Stepper<D> {
                     .enumerate()
                 {
                     let (i, j) = (q.first as usize, q.second as usize);
-                    let (bi, bj) = (&bodies[i], &bodies[j]);
-                    let d = separation(periodic, bi.pos, bj.pos);
-                    let (ri, rj) = (bi.radius, bj.radius);
+                    let d = separation(periodic, p.pos[i], p.pos[j]);
+                    let (ri, rj) = (p.radius[i], p.radius[j]);
                     let reach = ri + rj;
                     if !h.active && d.length_squared() > reach * reach {
                         *slot = PairSlot::default();
                         continue;
                     }
-                    let pc = table.particle_particle(bi.material as usize, bj.material as usize);
+                    let pc =
+                        table.particle_particle(p.material[i] as usize, p.material[j] as usize);
                     if pc.adhesive() {
                         let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
                         let cf = evaluate(&kin, pc, h);
@@ -417,10 +383,10 @@ impl<D: Dim> Stepper<D> {
                     batch.push_pair(
                         k as u32,
                         d,
-                        [bi.vel, bj.vel],
-                        [D::ang_to3(bi.omega), D::ang_to3(bj.omega)],
+                        [p.vel[i], p.vel[j]],
+                        [D::ang_to3(p.omega[i]), D::ang_to3(p.omega[j])],
                         [ri, rj],
-                        [bi.mass, bj.mass],
+                        [p.mass[i], p.mass[j]],
                         pc,
                         h,
                     );
