@@ -76,7 +76,7 @@ fn contacts() -> Vec<(
 
 fn contact_law(c: &mut Criterion) {
     let cases = contacts();
-    let mut g = c.benchmark_group("contact_law_64");
+    let mut g = c.benchmark_group(format!("contact_law_{LANES}"));
     g.bench_function("evaluate_scalar", |b| {
         let mut hist: Vec<_> = cases.iter().map(|c| c.2).collect();
         b.iter(|| {

@@ -664,7 +664,7 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
         let num = select(loading1, f + mu_dfn, u + 2.0 * mu_dfn);
         let den = select(loading1, mu_fn, 2.0 * mu_fn);
         let t3 = 1.0 - num / den;
-        b.st.t3[l] = select(no_slip, 1.0, t3.clamp(0.0, 1.0));
+        b.st.t3[l] = t3.clamp(0.0, 1.0);
         b.st.no_slip[l] = select(no_slip, 1.0, 0.0);
         b.st.f[l] = f;
         b.st.ds[l] = ds;
