@@ -39,6 +39,9 @@ use std::sync::atomic::{AtomicU8, Ordering};
 /// sc_settle benchmark at 32).
 pub const LANES: usize = 32;
 
+// `kernel` evaluates whole groups of 8 lanes, up to four of them.
+const _: () = assert!(LANES == 32);
+
 const LOADING: f64 = 0.0;
 const UNLOADING: f64 = 1.0;
 const RELOADING: f64 = 2.0;
@@ -105,23 +108,28 @@ struct Stages {
 }
 
 impl Default for Batch {
+    /// Every lane a benign touching contact (unit spheres overlapping by
+    /// 0.2, unit constants), so that the padding lanes of the first
+    /// batches compute finite values (see `kernel`).
     fn default() -> Self {
         let z = [0.0; LANES];
+        let one = [1.0; LANES];
+        let x = [one, z, z];
         Batch {
             len: 0,
             index: [0; LANES],
             aux: z,
-            normal: [z; 3],
-            overlap: z,
+            normal: x,
+            overlap: [0.2; LANES],
             d_overlap: z,
             d_delta_t: [z; 3],
-            r_star: z,
-            m_star: z,
-            e_star: z,
-            g_star: z,
-            friction: z,
-            beta: z,
-            inv_dt: z,
+            r_star: one,
+            m_star: one,
+            e_star: one,
+            g_star: one,
+            friction: one,
+            beta: one,
+            inv_dt: one,
             ft: [z; 3],
             axis: [z; 3],
             ft_star: z,
@@ -131,11 +139,11 @@ impl Default for Batch {
             on_first: [z; 3],
             tangential_on_first: [z; 3],
             moment: [z; 3],
-            separation: [z; 3],
+            separation: [[1.8; LANES], z, z],
             vel: [[z; 3]; 2],
             spin: [[z; 3]; 2],
-            radius: [z; 2],
-            mass: [z; 2],
+            radius: [one; 2],
+            mass: [one; 2],
             st: Stages {
                 f_n: z,
                 radius: z,
@@ -533,17 +541,35 @@ fn cross_av<const K: usize>(w: &[f64; 3], r: &[f64; K]) -> [f64; K] {
 
 #[inline(always)]
 fn kernel<const K: usize>(b: &mut Batch, pairs: bool) {
-    if pairs {
-        pair_kinematics::<K>(b);
+    // The lanes evaluated: `len` rounded up to whole vectors of 8 lanes
+    // (two AVX2 or one AVX-512 vector). With the count a constant, each
+    // pass is whole vectors only; a loop to `len` kept a scalar remainder
+    // of one to four lanes (LLVM peels one whenever the count is unknown),
+    // each costing about four vector lanes' instructions. The lanes past
+    // `len` hold finite values of earlier contacts (or of the benign
+    // default) and their results are never read.
+    match b.len.div_ceil(8) {
+        0 => {}
+        1 => passes::<K, 8>(b, pairs),
+        2 => passes::<K, 16>(b, pairs),
+        3 => passes::<K, 24>(b, pairs),
+        _ => passes::<K, LANES>(b, pairs),
     }
-    law::<K>(b, pairs);
+}
+
+#[inline(always)]
+fn passes<const K: usize, const N: usize>(b: &mut Batch, pairs: bool) {
+    if pairs {
+        pair_kinematics::<K, N>(b);
+    }
+    law::<K, N>(b, pairs);
 }
 
 /// The pair loop's kinematics (world.rs) for every lane.
 #[inline(always)]
-fn pair_kinematics<const K: usize>(b: &mut Batch) {
+fn pair_kinematics<const K: usize, const N: usize>(b: &mut Batch) {
     let dt = b.dt;
-    for l in 0..b.len {
+    for l in 0..N {
         let d: [f64; K] = std::array::from_fn(|c| b.separation[c][l]);
         let (ri, rj) = (b.radius[0][l], b.radius[1][l]);
         let dist2 = dot(&d, &d);
@@ -585,9 +611,9 @@ fn pair_kinematics<const K: usize>(b: &mut Batch) {
 /// ended; short passes let consecutive groups overlap. The intermediate
 /// values pass through [`Stages`] (in L1), which changes no bit.
 #[inline(always)]
-fn law<const K: usize>(b: &mut Batch, pairs: bool) {
+fn law<const K: usize, const N: usize>(b: &mut Batch, pairs: bool) {
     // 1. TangentialHistory::rotate_for_advance (the force) and Hertz.
-    for l in 0..b.len {
+    for l in 0..N {
         let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
         let ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
         let m2 = dot(&ft, &ft);
@@ -605,7 +631,7 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
     }
 
     // 2. TangentialHistory::advance up to the cube root's argument.
-    for l in 0..b.len {
+    for l in 0..N {
         let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
         let dd: [f64; K] = std::array::from_fn(|c| b.d_delta_t[c][l]);
         let ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
@@ -675,12 +701,12 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
     }
 
     // 3. The cube root (θ = 1 without slip: its argument is then unused).
-    for l in 0..b.len {
+    for l in 0..N {
         b.st.theta[l] = select(b.st.no_slip[l] != 0.0, 1.0, cbrt_select(b.st.t3[l]));
     }
 
     // 4. The new force, the friction cap and the stored history.
-    for l in 0..b.len {
+    for l in 0..N {
         let dd: [f64; K] = std::array::from_fn(|c| b.d_delta_t[c][l]);
         let ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
         let axis: [f64; K] = std::array::from_fn(|c| b.axis[c][l]);
@@ -728,7 +754,7 @@ fn law<const K: usize>(b: &mut Batch, pairs: bool) {
     }
 
     // 5. Dashpots and the forces.
-    for l in 0..b.len {
+    for l in 0..N {
         let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
         let (beta, m_star, inv_dt) = (b.beta[l], b.m_star[l], b.inv_dt[l]);
         let f_nd = damping::dashpot(
@@ -877,8 +903,11 @@ mod tests {
         // Branches seen: [loading, unloading, reloading, sliding, no friction].
         let mut seen = [0usize; 5];
         for path in Path::available() {
-            for _ in 0..200 {
-                let mut cases: Vec<_> = (0..LANES - 3).map(|_| case::<V>(&mut r)).collect();
+            for it in 0..200 {
+                // Every batch length, so that each group count runs (with
+                // its padding lanes holding earlier batches' values).
+                let count = 1 + it % LANES;
+                let mut cases: Vec<_> = (0..count).map(|_| case::<V>(&mut r)).collect();
                 for _step in 0..4 {
                     let mut b = Batch::default();
                     for (i, (k, pc, h)) in cases.iter().enumerate() {
