@@ -170,14 +170,20 @@ fn state_code(s: TangentialState) -> f64 {
     s as u8 as f64
 }
 
+/// The state of a lane value 0.0, 1.0 or 2.0 from its bits: the biased
+/// exponents are 0, 1023 and 1024, whose lowest bit and tenth bit give
+/// 0, 1 and 2 (an `as usize` conversion costs a saturating float-to-int
+/// sequence per contact).
 #[inline(always)]
 fn state_of(code: f64) -> TangentialState {
-    const STATES: [TangentialState; 3] = [
+    const STATES: [TangentialState; 4] = [
         TangentialState::Loading,
         TangentialState::Unloading,
         TangentialState::Reloading,
+        TangentialState::Reloading,
     ];
-    STATES[(code as usize).min(2)]
+    let e = code.to_bits() >> 52;
+    STATES[((e & 1) | ((e >> 9) & 2)) as usize]
 }
 
 #[inline(always)]
@@ -211,8 +217,6 @@ impl Batch {
         for c in 0..V::DIM {
             self.normal[c][l] = k.normal.get(c);
             self.d_delta_t[c][l] = k.d_delta_t.get(c);
-            self.ft[c][l] = h.tangential.ft.get(c);
-            self.axis[c][l] = h.tangential.axis.get(c);
         }
         self.overlap[l] = k.overlap;
         self.d_overlap[l] = k.d_overlap;
@@ -223,10 +227,7 @@ impl Batch {
         self.g_star[l] = pc.g_star;
         self.friction[l] = pc.friction;
         self.beta[l] = pc.beta;
-        self.ft_star[l] = h.tangential.ft_star;
-        self.ft_2star[l] = h.tangential.ft_2star;
-        self.normal_force[l] = h.normal_force;
-        self.state[l] = state_code(h.tangential.state);
+        self.load_history(l, h);
         self.len += 1;
     }
 
@@ -276,8 +277,20 @@ impl Batch {
         self.g_star[l] = pc.g_star;
         self.friction[l] = pc.friction;
         self.beta[l] = pc.beta;
-        let fresh = ContactHistory::default();
-        let h = if h.active { h } else { &fresh };
+        if h.active {
+            self.load_history(l, h);
+        } else {
+            // A contact that forms now (rare, so the branch is well
+            // predicted; a select between `h` and a fresh default cost a
+            // default history built on the stack for every pair).
+            self.load_history(l, &ContactHistory::<V>::default());
+        }
+        self.len += 1;
+    }
+
+    /// Lane `l`'s history inputs from `h`.
+    #[inline(always)]
+    fn load_history<V: Vector>(&mut self, l: usize, h: &ContactHistory<V>) {
         for c in 0..V::DIM {
             self.ft[c][l] = h.tangential.ft.get(c);
             self.axis[c][l] = h.tangential.axis.get(c);
@@ -286,7 +299,6 @@ impl Batch {
         self.ft_2star[l] = h.tangential.ft_2star;
         self.normal_force[l] = h.normal_force;
         self.state[l] = state_code(h.tangential.state);
-        self.len += 1;
     }
 
     /// Lane `l`'s overlap δ_n.
@@ -943,6 +955,17 @@ mod tests {
 
     /// The kernel chosen (first call, then from the cache) is the widest
     /// the CPU has.
+    #[test]
+    fn state_codes_round_trip() {
+        for s in [
+            TangentialState::Loading,
+            TangentialState::Unloading,
+            TangentialState::Reloading,
+        ] {
+            assert_eq!(state_of(state_code(s)), s);
+        }
+    }
+
     #[test]
     fn detected_is_the_widest_available() {
         let widest = Path::available().last().unwrap();
