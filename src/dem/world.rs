@@ -347,12 +347,24 @@ impl<D: Dim> Stepper<D> {
         let p = &w.particles;
         let table = &w.table;
         let periodic = &w.periodic;
+        // One particle material (the common case): one set of pair
+        // constants, looked up once rather than per pair.
+        let uniform = match p.material.split_first() {
+            Some((&m, rest)) if rest.iter().all(|&o| o == m) => {
+                Some(table.particle_particle(m as usize, m as usize))
+            }
+            _ => None,
+        };
+        let new_batch = || match uniform {
+            Some(pc) if !pc.adhesive() => Batch::with_constants(pc),
+            _ => Batch::default(),
+        };
         nl.pairs
             .par_chunks(LANES)
             .zip(nl.pair_hist.par_chunks_mut(LANES))
             .zip(self.pair_slots.par_chunks_mut(LANES))
             .with_min_len(PARALLEL_MIN / LANES)
-            .for_each_init(Batch::default, |batch, ((pairs, hist), slots)| {
+            .for_each_init(new_batch, |batch, ((pairs, hist), slots)| {
                 batch.len = 0;
                 for (k, ((q, h), slot)) in pairs
                     .iter()
@@ -368,8 +380,12 @@ impl<D: Dim> Stepper<D> {
                         *slot = PairSlot::default();
                         continue;
                     }
-                    let pc =
-                        table.particle_particle(p.material[i] as usize, p.material[j] as usize);
+                    let pc = match uniform {
+                        Some(pc) => pc,
+                        None => {
+                            table.particle_particle(p.material[i] as usize, p.material[j] as usize)
+                        }
+                    };
                     if pc.adhesive() {
                         let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
                         let cf = evaluate(&kin, pc, h);

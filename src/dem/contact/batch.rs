@@ -86,6 +86,9 @@ pub struct Batch {
     mass: [[f64; LANES]; 2],
     st: Stages,
     dt: f64,
+    /// Every pair has the constants already in the lanes (see
+    /// [`Batch::with_constants`]); `push_pair` does not store them.
+    uniform: bool,
 }
 
 /// Values one pass of the law hands to a later one (see [`law`]).
@@ -159,6 +162,7 @@ impl Default for Batch {
                 sliding: z,
             },
             dt: 0.0,
+            uniform: false,
         }
     }
 }
@@ -196,6 +200,28 @@ fn vec_of<V: Vector>(a: &[[f64; LANES]; 3], l: usize) -> V {
 }
 
 impl Batch {
+    /// A batch for pairs that all have the (non-adhesive) constants `pc`,
+    /// as when every particle is of one material: the constants are
+    /// stored in every lane once, not once per pair, and
+    /// [`push_pair`](Self::push_pair) must then be given the same `pc`.
+    pub fn with_constants(pc: &PairConstants) -> Batch {
+        debug_assert!(!pc.adhesive());
+        let mut b = Batch::default();
+        for l in 0..LANES {
+            b.set_constants(l, pc);
+        }
+        b.uniform = true;
+        b
+    }
+
+    #[inline(always)]
+    fn set_constants(&mut self, l: usize, pc: &PairConstants) {
+        self.e_star[l] = pc.e_star;
+        self.g_star[l] = pc.g_star;
+        self.friction[l] = pc.friction;
+        self.beta[l] = pc.beta;
+    }
+
     pub fn is_full(&self) -> bool {
         self.len == LANES
     }
@@ -210,7 +236,7 @@ impl Batch {
         pc: &PairConstants,
         h: &ContactHistory<V>,
     ) {
-        debug_assert!(h.active && k.overlap > 0.0 && !pc.adhesive());
+        debug_assert!(h.active && k.overlap > 0.0 && !pc.adhesive() && !self.uniform);
         let l = self.len;
         self.index[l] = index;
         self.aux[l] = aux;
@@ -223,10 +249,7 @@ impl Batch {
         self.r_star[l] = k.r_star;
         self.m_star[l] = k.m_star;
         self.inv_dt[l] = k.inv_dt;
-        self.e_star[l] = pc.e_star;
-        self.g_star[l] = pc.g_star;
-        self.friction[l] = pc.friction;
-        self.beta[l] = pc.beta;
+        self.set_constants(l, pc);
         self.load_history(l, h);
         self.len += 1;
     }
@@ -273,10 +296,11 @@ impl Batch {
         self.radius[1][l] = radius[1];
         self.mass[0][l] = mass[0];
         self.mass[1][l] = mass[1];
-        self.e_star[l] = pc.e_star;
-        self.g_star[l] = pc.g_star;
-        self.friction[l] = pc.friction;
-        self.beta[l] = pc.beta;
+        if self.uniform {
+            debug_assert_eq!(*pc, self.constants(l));
+        } else {
+            self.set_constants(l, pc);
+        }
         if h.active {
             self.load_history(l, h);
         } else {
