@@ -41,6 +41,11 @@ pub trait Vector:
     /// Component `k` (0 = x, 1 = y, 2 = z).
     fn get(self, k: usize) -> f64;
     fn set(&mut self, k: usize, v: f64);
+    /// The components, zero-padded to three (a fixed-size copy the
+    /// compiler unrolls, where a loop over `get` may stay a loop).
+    fn to_array3(self) -> [f64; 3];
+    /// The first `DIM` components of `a`.
+    fn from_array3(a: [f64; 3]) -> Self;
     fn is_finite(self) -> bool;
     /// Component-wise min and max (for bounding boxes).
     fn min(self, o: Self) -> Self;
@@ -89,6 +94,14 @@ impl Vector for DVec2 {
     fn set(&mut self, k: usize, v: f64) {
         self[k] = v;
     }
+    #[inline(always)]
+    fn to_array3(self) -> [f64; 3] {
+        [self.x, self.y, 0.0]
+    }
+    #[inline(always)]
+    fn from_array3(a: [f64; 3]) -> Self {
+        DVec2::new(a[0], a[1])
+    }
     fn is_finite(self) -> bool {
         DVec2::is_finite(self)
     }
@@ -114,6 +127,14 @@ impl Vector for DVec3 {
     #[inline(always)]
     fn set(&mut self, k: usize, v: f64) {
         self[k] = v;
+    }
+    #[inline(always)]
+    fn to_array3(self) -> [f64; 3] {
+        self.to_array()
+    }
+    #[inline(always)]
+    fn from_array3(a: [f64; 3]) -> Self {
+        DVec3::from_array(a)
     }
     fn is_finite(self) -> bool {
         DVec3::is_finite(self)

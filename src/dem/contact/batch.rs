@@ -192,11 +192,15 @@ fn state_of(code: f64) -> TangentialState {
 
 #[inline(always)]
 fn vec_of<V: Vector>(a: &[[f64; LANES]; 3], l: usize) -> V {
-    let mut v = V::ZERO;
-    for (c, row) in a.iter().enumerate().take(V::DIM) {
-        v.set(c, row[l]);
+    V::from_array3([a[0][l], a[1][l], a[2][l]])
+}
+
+/// Store `v` in lane `l` of `a` (all three rows; 2-D writes a zero z).
+#[inline(always)]
+fn put<V: Vector>(a: &mut [[f64; LANES]; 3], l: usize, v: V) {
+    for (row, x) in a.iter_mut().zip(v.to_array3()) {
+        row[l] = x;
     }
-    v
 }
 
 impl Batch {
@@ -240,10 +244,8 @@ impl Batch {
         let l = self.len;
         self.index[l] = index;
         self.aux[l] = aux;
-        for c in 0..V::DIM {
-            self.normal[c][l] = k.normal.get(c);
-            self.d_delta_t[c][l] = k.d_delta_t.get(c);
-        }
+        put(&mut self.normal, l, k.normal);
+        put(&mut self.d_delta_t, l, k.d_delta_t);
         self.overlap[l] = k.overlap;
         self.d_overlap[l] = k.d_overlap;
         self.r_star[l] = k.r_star;
@@ -278,20 +280,11 @@ impl Batch {
         debug_assert!(!pc.adhesive());
         let l = self.len;
         self.index[l] = index;
-        for c in 0..V::DIM {
-            self.separation[c][l] = separation.get(c);
-            self.vel[0][c][l] = vel[0].get(c);
-            self.vel[1][c][l] = vel[1].get(c);
-        }
-        for (c, (a, b)) in spin[0]
-            .to_array()
-            .into_iter()
-            .zip(spin[1].to_array())
-            .enumerate()
-        {
-            self.spin[0][c][l] = a;
-            self.spin[1][c][l] = b;
-        }
+        put(&mut self.separation, l, separation);
+        put(&mut self.vel[0], l, vel[0]);
+        put(&mut self.vel[1], l, vel[1]);
+        put(&mut self.spin[0], l, spin[0]);
+        put(&mut self.spin[1], l, spin[1]);
         self.radius[0][l] = radius[0];
         self.radius[1][l] = radius[1];
         self.mass[0][l] = mass[0];
@@ -315,10 +308,8 @@ impl Batch {
     /// Lane `l`'s history inputs from `h`.
     #[inline(always)]
     fn load_history<V: Vector>(&mut self, l: usize, h: &ContactHistory<V>) {
-        for c in 0..V::DIM {
-            self.ft[c][l] = h.tangential.ft.get(c);
-            self.axis[c][l] = h.tangential.axis.get(c);
-        }
+        put(&mut self.ft, l, h.tangential.ft);
+        put(&mut self.axis, l, h.tangential.axis);
         self.ft_star[l] = h.tangential.ft_star;
         self.ft_2star[l] = h.tangential.ft_2star;
         self.normal_force[l] = h.normal_force;
