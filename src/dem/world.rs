@@ -516,32 +516,44 @@ impl<D: Dim> Stepper<D> {
         let nl = &w.neighbours;
         let pm = &mut w.particles;
         let radius = &pm.radius;
+        // In runs of particles, so that the per-particle work is a loop
+        // body (with the arrays' bases and the offset windows hoisted), not
+        // a call per particle.
+        const RUN: usize = 256;
         pm.force
-            .par_iter_mut()
-            .zip(pm.torque.par_iter_mut())
+            .par_chunks_mut(RUN)
+            .zip(pm.torque.par_chunks_mut(RUN))
             .enumerate()
-            .with_min_len(PARALLEL_MIN)
-            .for_each(|(i, (f, tq))| {
-                let mut fs = D::V::ZERO;
-                let mut ts = D::A::ZERO;
-                let r = radius[i];
-                let (a, b) = (nl.adj_offsets[i] as usize, nl.adj_offsets[i + 1] as usize);
-                for &e in &nl.adjacency[a..b] {
-                    let s = &pair_slots[(e >> 1) as usize];
-                    // +force for the first body, −force for the second: a
-                    // multiplication by ±1 is exact, so this is bitwise the
-                    // branchy sum, without a hard-to-predict branch.
-                    let sign = 1.0 - 2.0 * (e & 1) as f64;
-                    fs += s.force * sign;
-                    ts += s.moment * (r - s.half_overlap);
+            .with_min_len(PARALLEL_MIN / RUN)
+            .for_each(|(c, (forces, torques))| {
+                let base = c * RUN;
+                let len = forces.len();
+                let radius = &radius[base..base + len];
+                let adj_offsets = &nl.adj_offsets[base..=base + len];
+                let wall_offsets = &nl.wall_offsets[base..=base + len];
+                for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
+                    let mut fs = D::V::ZERO;
+                    let mut ts = D::A::ZERO;
+                    let r = radius[k];
+                    let (a, b) = (adj_offsets[k] as usize, adj_offsets[k + 1] as usize);
+                    for &e in &nl.adjacency[a..b] {
+                        let s = &pair_slots[(e >> 1) as usize];
+                        // +force for the first body, −force for the second:
+                        // a multiplication by ±1 is exact, so this is
+                        // bitwise the branchy sum, without a hard-to-predict
+                        // branch.
+                        let sign = 1.0 - 2.0 * (e & 1) as f64;
+                        fs += s.force * sign;
+                        ts += s.moment * (r - s.half_overlap);
+                    }
+                    let (a, b) = (wall_offsets[k] as usize, wall_offsets[k + 1] as usize);
+                    for s in &wall_slots[a..b] {
+                        fs += s.force;
+                        ts += s.torque;
+                    }
+                    *f = fs;
+                    *tq = ts;
                 }
-                let (a, b) = (nl.wall_offsets[i] as usize, nl.wall_offsets[i + 1] as usize);
-                for s in &wall_slots[a..b] {
-                    fs += s.force;
-                    ts += s.torque;
-                }
-                *f = fs;
-                *tq = ts;
             });
         self.timings.gather += c3.elapsed();
     }
