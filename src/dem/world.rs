@@ -365,6 +365,18 @@ impl<D: Dim> Stepper<D> {
             .zip(self.pair_slots.par_chunks_mut(LANES))
             .with_min_len(PARALLEL_MIN / LANES)
             .for_each_init(new_batch, |batch, ((pairs, hist), slots)| {
+                // The particle arrays as local slices of one length: then
+                // the checks of `pos[i]` and `pos[j]` cover every other
+                // array's `[i]` and `[j]` (as captures, their lengths were
+                // reloaded and checked again after each store).
+                let n = p.pos.len();
+                let (pos, vel, omega, radius, mass) = (
+                    &p.pos[..n],
+                    &p.vel[..n],
+                    &p.omega[..n],
+                    &p.radius[..n],
+                    &p.mass[..n],
+                );
                 batch.len = 0;
                 for (k, ((q, h), slot)) in pairs
                     .iter()
@@ -373,8 +385,8 @@ impl<D: Dim> Stepper<D> {
                     .enumerate()
                 {
                     let (i, j) = (q.first as usize, q.second as usize);
-                    let d = separation(periodic, p.pos[i], p.pos[j]);
-                    let (ri, rj) = (p.radius[i], p.radius[j]);
+                    let d = separation(periodic, pos[i], pos[j]);
+                    let (ri, rj) = (radius[i], radius[j]);
                     let reach = ri + rj;
                     if !h.active && d.length_squared() > reach * reach {
                         *slot = PairSlot::default();
@@ -399,10 +411,10 @@ impl<D: Dim> Stepper<D> {
                     batch.push_pair(
                         k as u32,
                         d,
-                        [p.vel[i], p.vel[j]],
-                        [D::ang_to3(p.omega[i]), D::ang_to3(p.omega[j])],
+                        [vel[i], vel[j]],
+                        [D::ang_to3(omega[i]), D::ang_to3(omega[j])],
                         [ri, rj],
-                        [p.mass[i], p.mass[j]],
+                        [mass[i], mass[j]],
                         pc,
                         h,
                     );
