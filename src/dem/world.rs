@@ -538,6 +538,8 @@ impl<D: Dim> Stepper<D> {
             .enumerate()
             .with_min_len(PARALLEL_MIN / RUN)
             .for_each(|(c, (forces, torques))| {
+                let (pair_slots, adjacency, wall_slots) =
+                    (&pair_slots[..], &nl.adjacency[..], &wall_slots[..]);
                 let base = c * RUN;
                 let len = forces.len();
                 let radius = &radius[base..base + len];
@@ -548,7 +550,7 @@ impl<D: Dim> Stepper<D> {
                     let mut ts = D::A::ZERO;
                     let r = radius[k];
                     let (a, b) = (adj_offsets[k] as usize, adj_offsets[k + 1] as usize);
-                    for &e in &nl.adjacency[a..b] {
+                    for &e in &adjacency[a..b] {
                         let s = &pair_slots[(e >> 1) as usize];
                         // +force for the first body, −force for the second:
                         // a multiplication by ±1 is exact, so this is
@@ -599,36 +601,42 @@ impl<D: Dim> Stepper<D> {
         );
         let (force, torque) = (&p.force[..owned], &p.torque[..owned]);
         let (inv_mass, inv_inertia) = (&p.inv_mass[..owned], &p.inv_inertia[..owned]);
-        let any_bad = if gas {
-            (
-                vel.par_iter_mut(),
-                pos.par_iter_mut(),
-                omega.par_iter_mut(),
-                force.par_iter(),
-                p.fluid_force[..owned].par_iter(),
-                torque.par_iter(),
-                inv_mass.par_iter(),
-                inv_inertia.par_iter(),
-            )
-                .into_par_iter()
-                .with_min_len(PARALLEL_MIN)
-                .map(|(v, x, om, f, ff, tq, im, ii)| update(v, x, om, *f + *ff, *tq, *im, *ii))
-                .reduce(|| false, |a, b| a | b)
-        } else {
-            (
-                vel.par_iter_mut(),
-                pos.par_iter_mut(),
-                omega.par_iter_mut(),
-                force.par_iter(),
-                torque.par_iter(),
-                inv_mass.par_iter(),
-                inv_inertia.par_iter(),
-            )
-                .into_par_iter()
-                .with_min_len(PARALLEL_MIN)
-                .map(|(v, x, om, f, tq, im, ii)| update(v, x, om, *f, *tq, *im, *ii))
-                .reduce(|| false, |a, b| a | b)
-        };
+        let fluid = gas.then(|| &p.fluid_force[..owned]);
+        // In runs of particles with the arrays as local slices: the update
+        // is then a plain loop body (a zip of eight parallel iterators cost
+        // a third more instructions per particle).
+        const RUN: usize = 1024;
+        let any_bad = vel
+            .par_chunks_mut(RUN)
+            .zip(pos.par_chunks_mut(RUN))
+            .zip(omega.par_chunks_mut(RUN))
+            .enumerate()
+            .with_min_len(PARALLEL_MIN / RUN)
+            .map(|(c, ((vel, pos), omega))| {
+                let range = c * RUN..c * RUN + vel.len();
+                let (force, torque) = (&force[range.clone()], &torque[range.clone()]);
+                let (inv_mass, inv_inertia) =
+                    (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
+                let fluid = fluid.map(|ff| &ff[range]);
+                let mut bad = false;
+                for k in 0..vel.len() {
+                    let f = match fluid {
+                        Some(ff) => force[k] + ff[k],
+                        None => force[k],
+                    };
+                    bad |= update(
+                        &mut vel[k],
+                        &mut pos[k],
+                        &mut omega[k],
+                        f,
+                        torque[k],
+                        inv_mass[k],
+                        inv_inertia[k],
+                    );
+                }
+                bad
+            })
+            .reduce(|| false, |a, b| a | b);
         w.time = (w.step + 1) as f64 * dt;
         w.step += 1;
         self.timings.integrate += clock.elapsed();
