@@ -306,10 +306,55 @@ fn pair_kinematics<D: Dim>(
     }
 }
 
+/// Force and torque on a body of radius `r` from its adjacency `entries`
+/// (pair index × 2, + 1 when the body is the pair's second), summed in
+/// their order. With `SKIP`, the pairs whose bit in `live` is clear are
+/// passed over (see [`Stepper`]'s `sparse`). The two variants are separate
+/// loops, so that the dense one carries no test.
+#[inline(always)]
+fn gather_pairs<D: Dim, const SKIP: bool>(
+    entries: &[u32],
+    slots: &[PairSlot<D>],
+    live: &[u32],
+    r: f64,
+) -> (D::V, D::A) {
+    let mut fs = D::V::ZERO;
+    let mut ts = D::A::ZERO;
+    for &e in entries {
+        let pair = (e >> 1) as usize;
+        if SKIP && live[pair / LANES] & (1 << (pair % LANES)) == 0 {
+            continue;
+        }
+        let s = &slots[pair];
+        // +force for the first body, −force for the second: a
+        // multiplication by ±1 is exact, so this is bitwise the branchy
+        // sum, without a hard-to-predict branch.
+        let sign = 1.0 - 2.0 * (e & 1) as f64;
+        fs += s.force * sign;
+        ts += s.moment * (r - s.half_overlap);
+    }
+    (fs, ts)
+}
+
 /// Advances a [`World`]; owns only scratch memory and timers.
 #[derive(Debug, Default)]
 pub struct Stepper<D: Dim> {
     pair_slots: Vec<PairSlot<D>>,
+    /// One word per chunk of [`LANES`] pairs: bit k is set when the
+    /// chunk's slot k holds this step's contribution.
+    pair_live: Vec<u32>,
+    /// Few listed pairs touch (under 1 in 8 at the last step, as in a
+    /// flowing or falling powder): the pair stage writes no slot for a
+    /// pair that is apart, and the gather passes over the pairs whose bit
+    /// is clear, a branch that is then well predicted. Otherwise every
+    /// slot is written and read (in a dense bed that branch would often be
+    /// mispredicted). Both give the same bits: a sum that starts at +0.0
+    /// is never −0.0 (round to nearest gives −0.0 only for −0.0 + −0.0),
+    /// and x + ±0.0 = x for every other x.
+    sparse: bool,
+    /// Both modes every step regardless of the share (tests: the modes
+    /// give the same bits).
+    forced_mode: Option<bool>,
     wall_slots: Vec<WallSlot<D>>,
     pub timings: StageTimings,
 }
@@ -318,9 +363,20 @@ impl<D: Dim> Stepper<D> {
     pub fn new() -> Self {
         Stepper {
             pair_slots: vec![],
+            pair_live: vec![],
+            sparse: false,
+            forced_mode: None,
             wall_slots: vec![],
             timings: StageTimings::default(),
         }
+    }
+
+    /// Use the sparse (`true`) or the dense pair mode at every step from
+    /// the next one on, whatever the share of touching pairs.
+    #[cfg(test)]
+    pub(crate) fn force_mode(&mut self, sparse: bool) {
+        self.forced_mode = Some(sparse);
+        self.sparse = sparse;
     }
 
     /// Stages 1–4: contact forces at the current time into
@@ -340,6 +396,10 @@ impl<D: Dim> Stepper<D> {
         reserve_total(&mut self.pair_slots, nl.pairs.len());
         reserve_total(&mut self.wall_slots, nl.walls.len());
         self.pair_slots.resize(nl.pairs.len(), PairSlot::default());
+        let chunks = nl.pairs.len().div_ceil(LANES);
+        reserve_total(&mut self.pair_live, chunks);
+        self.pair_live.resize(chunks, 0);
+        let sparse = self.sparse;
         self.wall_slots.resize(nl.walls.len(), WallSlot::default());
         let c1 = Instant::now();
         self.timings.neighbour += c1 - clock;
@@ -363,8 +423,9 @@ impl<D: Dim> Stepper<D> {
             .par_chunks(LANES)
             .zip(nl.pair_hist.par_chunks_mut(LANES))
             .zip(self.pair_slots.par_chunks_mut(LANES))
+            .zip(self.pair_live.par_iter_mut())
             .with_min_len(PARALLEL_MIN / LANES)
-            .for_each_init(new_batch, |batch, ((pairs, hist), slots)| {
+            .for_each_init(new_batch, |batch, (((pairs, hist), slots), live)| {
                 // The particle arrays as local slices of one length: then
                 // the checks of `pos[i]` and `pos[j]` cover every other
                 // array's `[i]` and `[j]` (as captures, their lengths were
@@ -378,6 +439,7 @@ impl<D: Dim> Stepper<D> {
                     &p.mass[..n],
                 );
                 batch.len = 0;
+                let mut written = 0u32;
                 for (k, ((q, h), slot)) in pairs
                     .iter()
                     .zip(hist.iter_mut())
@@ -389,9 +451,12 @@ impl<D: Dim> Stepper<D> {
                     let (ri, rj) = (radius[i], radius[j]);
                     let reach = ri + rj;
                     if !h.active && d.length_squared() > reach * reach {
-                        *slot = PairSlot::default();
+                        if !sparse {
+                            *slot = PairSlot::default();
+                        }
                         continue;
                     }
+                    written |= 1u32 << k;
                     let pc = match uniform {
                         Some(pc) => pc,
                         None => {
@@ -445,6 +510,7 @@ impl<D: Dim> Stepper<D> {
                         };
                     }
                 }
+                *live = written;
             });
         let c2 = Instant::now();
         self.timings.pair_forces += c2 - c1;
@@ -524,6 +590,7 @@ impl<D: Dim> Stepper<D> {
         self.timings.wall_forces += c3 - c2;
 
         let pair_slots = &self.pair_slots;
+        let pair_live = &self.pair_live;
         let wall_slots = &self.wall_slots;
         let nl = &w.neighbours;
         let pm = &mut w.particles;
@@ -538,28 +605,24 @@ impl<D: Dim> Stepper<D> {
             .enumerate()
             .with_min_len(PARALLEL_MIN / RUN)
             .for_each(|(c, (forces, torques))| {
-                let (pair_slots, adjacency, wall_slots) =
-                    (&pair_slots[..], &nl.adjacency[..], &wall_slots[..]);
+                let (pair_slots, pair_live, adjacency, wall_slots) = (
+                    &pair_slots[..],
+                    &pair_live[..],
+                    &nl.adjacency[..],
+                    &wall_slots[..],
+                );
                 let base = c * RUN;
                 let len = forces.len();
                 let radius = &radius[base..base + len];
                 let adj_offsets = &nl.adj_offsets[base..=base + len];
                 let wall_offsets = &nl.wall_offsets[base..=base + len];
                 for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
-                    let mut fs = D::V::ZERO;
-                    let mut ts = D::A::ZERO;
-                    let r = radius[k];
-                    let (a, b) = (adj_offsets[k] as usize, adj_offsets[k + 1] as usize);
-                    for &e in &adjacency[a..b] {
-                        let s = &pair_slots[(e >> 1) as usize];
-                        // +force for the first body, −force for the second:
-                        // a multiplication by ±1 is exact, so this is
-                        // bitwise the branchy sum, without a hard-to-predict
-                        // branch.
-                        let sign = 1.0 - 2.0 * (e & 1) as f64;
-                        fs += s.force * sign;
-                        ts += s.moment * (r - s.half_overlap);
-                    }
+                    let entries = &adjacency[adj_offsets[k] as usize..adj_offsets[k + 1] as usize];
+                    let (mut fs, mut ts) = if sparse {
+                        gather_pairs::<D, true>(entries, pair_slots, pair_live, radius[k])
+                    } else {
+                        gather_pairs::<D, false>(entries, pair_slots, pair_live, radius[k])
+                    };
                     let (a, b) = (wall_offsets[k] as usize, wall_offsets[k + 1] as usize);
                     for s in &wall_slots[a..b] {
                         fs += s.force;
@@ -569,6 +632,9 @@ impl<D: Dim> Stepper<D> {
                     *tq = ts;
                 }
             });
+        // The next step's mode, from this step's share of touching pairs.
+        let live: usize = self.pair_live.iter().map(|w| w.count_ones() as usize).sum();
+        self.sparse = self.forced_mode.unwrap_or(live * 8 < nl.pairs.len());
         self.timings.gather += c3.elapsed();
     }
 
@@ -686,6 +752,32 @@ mod tests {
     use crate::dem::contact::batch::Path;
     use crate::dem::dim::Dim3;
     use glam::DVec3;
+
+    /// The sparse and the dense pair modes give the same bits, whatever
+    /// the state: a flowing block whose touching share starts high and
+    /// falls below the switch, stepped always sparse, always dense and
+    /// adaptively (which then switches).
+    #[test]
+    fn sparse_and_dense_pair_modes_agree_bitwise() {
+        let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
+        let digest = |mode: Option<bool>| {
+            let mut w = cfg.world::<Dim3>().unwrap();
+            let mut stepper = Stepper::new();
+            if let Some(sparse) = mode {
+                stepper.force_mode(sparse);
+            }
+            let mut modes = [false; 2];
+            for _ in 0..400 {
+                stepper.step(&mut w).unwrap();
+                modes[usize::from(stepper.sparse)] = true;
+            }
+            (w.state_digest(), modes)
+        };
+        let (adaptive, modes) = digest(None);
+        assert_eq!(modes, [true, true], "the adaptive run used both modes");
+        assert_eq!(digest(Some(true)).0, adaptive);
+        assert_eq!(digest(Some(false)).0, adaptive);
+    }
 
     /// The pair loop's batch path (kinematics formed in the kernel) gives
     /// bitwise what `pair_kinematics` + `evaluate` give, for every candidate
