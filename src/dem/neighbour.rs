@@ -74,8 +74,11 @@ struct Scratch<D: Dim> {
     /// Keys of the new lists (left empty when there is no old list).
     new_pair_keys: Vec<(u64, u64)>,
     new_wall_keys: Vec<(u64, u32)>,
-    /// Key orders of the old and the new list for the history merge.
-    old_order: Vec<u32>,
+    /// Key orders of the current pair and wall lists, as the last merge
+    /// found them (the next merge's old orders: ids do not change, so the
+    /// keys do not either), and room for a new list's order.
+    pair_order: Vec<u32>,
+    wall_order: Vec<u32>,
     new_order: Vec<u32>,
     /// Entries already moved while permuting the particles (one bit each).
     seen: Vec<u64>,
@@ -96,7 +99,8 @@ impl<D: Dim> Default for Scratch<D> {
             old_wall_keys: vec![],
             new_pair_keys: vec![],
             new_wall_keys: vec![],
-            old_order: vec![],
+            pair_order: vec![],
+            wall_order: vec![],
             new_order: vec![],
             seen: vec![],
         }
@@ -364,7 +368,7 @@ impl<D: Dim> NeighbourList<D> {
             s.pairs.len(),
             &s.new_pair_keys,
             &mut s.pair_hist,
-            &mut s.old_order,
+            &mut s.pair_order,
             &mut s.new_order,
         );
         std::mem::swap(&mut self.pairs, &mut s.pairs);
@@ -389,7 +393,7 @@ impl<D: Dim> NeighbourList<D> {
             s.walls.len(),
             &s.new_wall_keys,
             &mut s.wall_hist,
-            &mut s.old_order,
+            &mut s.wall_order,
             &mut s.new_order,
         );
         std::mem::swap(&mut self.walls, &mut s.walls);
@@ -552,23 +556,29 @@ pub(crate) fn reserve_total<T>(v: &mut Vec<T>, n: usize) {
 
 /// Give each entry of the new list the history of the same key in the old
 /// one, or a fresh history: both lists are visited in key order (through
-/// the index arrays `old_order` and `new_order`, whatever their storage
-/// order) and merged linearly. Keys are unique, so the orders are well
-/// defined. Without an old list every history is fresh and `new_keys` is
-/// not read (it may be empty); otherwise it holds the `new_len` new keys.
+/// index arrays, whatever their storage order) and merged linearly. Keys
+/// are unique, so the orders are well defined. Without an old list every
+/// history is fresh and `new_keys` is not read (it may be empty); otherwise
+/// it holds the `new_len` new keys.
+///
+/// `order` comes in as the old list's key order when the previous merge
+/// left it (it is checked, and sorted afresh if it does not fit) and goes
+/// out as the new list's, so each rebuild sorts one list, not two.
+/// `scratch` is room for the new order.
 fn merge_history<K: Ord + Copy, V: Vector>(
     old_keys: &[K],
     old_hist: &[ContactHistory<V>],
     new_len: usize,
     new_keys: &[K],
     new_hist: &mut Vec<ContactHistory<V>>,
-    old_order: &mut Vec<u32>,
-    new_order: &mut Vec<u32>,
+    order: &mut Vec<u32>,
+    scratch: &mut Vec<u32>,
 ) {
     new_hist.clear();
     reserve_total(new_hist, new_len);
     new_hist.resize(new_len, ContactHistory::default());
     if old_keys.is_empty() {
+        order.clear();
         return;
     }
     debug_assert_eq!(new_keys.len(), new_len);
@@ -580,10 +590,20 @@ fn merge_history<K: Ord + Copy, V: Vector>(
             order.sort_unstable_by_key(|&k| keys[k as usize]);
         }
     };
-    key_order(old_keys, old_order);
-    key_order(new_keys, new_order);
+    // A sequence of `len` in-range indices whose keys strictly increase
+    // is a permutation (the keys are unique), and the key order.
+    let fits = order.len() == old_keys.len()
+        && order.iter().all(|&k| (k as usize) < old_keys.len())
+        && order
+            .windows(2)
+            .all(|w| old_keys[w[0] as usize] < old_keys[w[1] as usize]);
+    if !fits {
+        key_order(old_keys, order);
+    }
+    key_order(new_keys, scratch);
+    let old_order = &*order;
     let mut o = 0;
-    for &m in new_order.iter() {
+    for &m in scratch.iter() {
         let k = new_keys[m as usize];
         while o < old_keys.len() && old_keys[old_order[o] as usize] < k {
             o += 1;
@@ -592,6 +612,7 @@ fn merge_history<K: Ord + Copy, V: Vector>(
             new_hist[m as usize] = old_hist[old_order[o] as usize];
         }
     }
+    std::mem::swap(order, scratch);
 }
 
 #[cfg(test)]
@@ -599,6 +620,43 @@ mod tests {
     use super::*;
     use crate::dem::dim::Dim3;
     use glam::DVec3;
+
+    /// The history merge gives the same histories whatever old key order
+    /// it is handed: none, the right one, a stale one of another length,
+    /// or a wrong one of the right length (both are checked and replaced).
+    /// It hands back the new list's key order.
+    #[test]
+    fn merge_history_checks_the_order_it_is_given() {
+        let old_keys: Vec<(u64, u64)> = vec![(5, 9), (1, 2), (3, 4), (2, 7)];
+        let old_hist: Vec<ContactHistory<DVec3>> = (0..4)
+            .map(|k| ContactHistory {
+                active: true,
+                normal_force: k as f64 + 1.0,
+                ..Default::default()
+            })
+            .collect();
+        let new_keys: Vec<(u64, u64)> = vec![(3, 4), (9, 9), (5, 9), (1, 2)];
+        let merged = |given: Vec<u32>| {
+            let (mut hist, mut order, mut scratch) = (vec![], given, vec![]);
+            merge_history(
+                &old_keys,
+                &old_hist,
+                4,
+                &new_keys,
+                &mut hist,
+                &mut order,
+                &mut scratch,
+            );
+            let forces: Vec<f64> = hist.iter().map(|h| h.normal_force).collect();
+            (forces, order)
+        };
+        let want = (vec![3.0, 0.0, 1.0, 2.0], vec![3, 0, 2, 1]);
+        assert_eq!(merged(vec![]), want);
+        assert_eq!(merged(vec![1, 3, 2, 0]), want);
+        assert_eq!(merged(vec![1, 3]), want);
+        assert_eq!(merged(vec![0, 1, 2, 3]), want);
+        assert_eq!(merged(vec![1, 3, 2, 9]), want);
+    }
 
     /// The in-place permutation gives `v[k] = old v[perm[k]]`, as a copy
     /// through a second array would, for a scrambled permutation with cycles
