@@ -76,10 +76,12 @@ struct Scratch<D: Dim> {
     new_wall_keys: Vec<(u64, u32)>,
     /// Key orders of the current pair and wall lists, as the last merge
     /// found them (the next merge's old orders: ids do not change, so the
-    /// keys do not either), and room for a new list's order.
+    /// keys do not either), and room for each new list's order (one each,
+    /// so that a pair-sized buffer never passes to the walls).
     pair_order: Vec<u32>,
     wall_order: Vec<u32>,
-    new_order: Vec<u32>,
+    new_pair_order: Vec<u32>,
+    new_wall_order: Vec<u32>,
     /// Entries already moved while permuting the particles (one bit each).
     seen: Vec<u64>,
 }
@@ -101,7 +103,8 @@ impl<D: Dim> Default for Scratch<D> {
             new_wall_keys: vec![],
             pair_order: vec![],
             wall_order: vec![],
-            new_order: vec![],
+            new_pair_order: vec![],
+            new_wall_order: vec![],
             seen: vec![],
         }
     }
@@ -369,7 +372,7 @@ impl<D: Dim> NeighbourList<D> {
             &s.new_pair_keys,
             &mut s.pair_hist,
             &mut s.pair_order,
-            &mut s.new_order,
+            &mut s.new_pair_order,
         );
         std::mem::swap(&mut self.pairs, &mut s.pairs);
         std::mem::swap(&mut self.pair_hist, &mut s.pair_hist);
@@ -394,7 +397,7 @@ impl<D: Dim> NeighbourList<D> {
             &s.new_wall_keys,
             &mut s.wall_hist,
             &mut s.wall_order,
-            &mut s.new_order,
+            &mut s.new_wall_order,
         );
         std::mem::swap(&mut self.walls, &mut s.walls);
         std::mem::swap(&mut self.wall_hist, &mut s.wall_hist);
