@@ -352,8 +352,8 @@ pub struct Stepper<D: Dim> {
     /// is never −0.0 (round to nearest gives −0.0 only for −0.0 + −0.0),
     /// and x + ±0.0 = x for every other x.
     sparse: bool,
-    /// Both modes every step regardless of the share (tests: the modes
-    /// give the same bits).
+    /// A mode held at every step whatever the share (set by tests, which
+    /// check that the two modes give the same bits).
     forced_mode: Option<bool>,
     wall_slots: Vec<WallSlot<D>>,
     pub timings: StageTimings,
@@ -399,8 +399,8 @@ impl<D: Dim> Stepper<D> {
         let chunks = nl.pairs.len().div_ceil(LANES);
         reserve_total(&mut self.pair_live, chunks);
         self.pair_live.resize(chunks, 0);
-        let sparse = self.sparse;
         self.wall_slots.resize(nl.walls.len(), WallSlot::default());
+        let sparse = self.sparse;
         let c1 = Instant::now();
         self.timings.neighbour += c1 - clock;
 

@@ -968,8 +968,7 @@ mod tests {
         assert!(seen.iter().all(|&c| c > 100), "branches seen: {seen:?}");
     }
 
-    /// The kernel chosen (first call, then from the cache) is the widest
-    /// the CPU has.
+    /// Each state survives its lane value (`state_code`, then `state_of`).
     #[test]
     fn state_codes_round_trip() {
         for s in [
@@ -981,6 +980,8 @@ mod tests {
         }
     }
 
+    /// The kernel chosen (first call, then from the cache) is the widest
+    /// the CPU has.
     #[test]
     fn detected_is_the_widest_available() {
         let widest = Path::available().last().unwrap();
