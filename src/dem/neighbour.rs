@@ -58,6 +58,42 @@ impl WallPair {
 /// the pair's second body.
 pub type AdjEntry = u32;
 
+/// Which version of the lists a [`NeighbourList`] holds: a number no other
+/// list in the process has had, renewed at every rebuild, and fresh for a
+/// clone or a list read from a checkpoint. The pair stage keeps per-pair
+/// notes from one step to the next (which pairs it passed over); they are
+/// valid only for the lists they were taken from, and this stamp says
+/// whether those are still the lists at hand.
+#[derive(Debug, PartialEq, Eq)]
+pub struct Generation(u64);
+
+impl Generation {
+    fn fresh() -> Self {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static NEXT: AtomicU64 = AtomicU64::new(1);
+        Generation(NEXT.fetch_add(1, Ordering::Relaxed))
+    }
+
+    /// The stamp's value, to compare with a later one.
+    pub fn value(&self) -> u64 {
+        self.0
+    }
+}
+
+impl Default for Generation {
+    fn default() -> Self {
+        Generation::fresh()
+    }
+}
+
+impl Clone for Generation {
+    /// A clone is a list of its own: notes taken on the original do not
+    /// carry over to it.
+    fn clone(&self) -> Self {
+        Generation::fresh()
+    }
+}
+
 #[derive(Debug, Clone)]
 struct Scratch<D: Dim> {
     cell_of: Vec<u32>,
@@ -278,6 +314,11 @@ pub struct NeighbourList<D: Dim> {
     ref_wall_disp: Vec<D::V>,
     pub built: bool,
     pub rebuilds: u64,
+    /// Renewed whenever the lists or their histories change other than in
+    /// the pair stage (code that edits `pair_hist` in place must call
+    /// [`NeighbourList::renew_generation`]).
+    #[serde(skip)]
+    generation: Generation,
     #[serde(skip)]
     scratch: Scratch<D>,
 }
@@ -297,8 +338,19 @@ impl<D: Dim> NeighbourList<D> {
             ref_wall_disp: vec![],
             built: false,
             rebuilds: 0,
+            generation: Generation::fresh(),
             scratch: Scratch::default(),
         }
+    }
+
+    /// The lists' current [`Generation`].
+    pub fn generation(&self) -> u64 {
+        self.generation.value()
+    }
+
+    /// Mark the lists as changed (see [`Generation`]).
+    pub fn renew_generation(&mut self) {
+        self.generation = Generation::fresh();
     }
 
     /// Whether anything moved far enough to need a rebuild.
@@ -455,6 +507,7 @@ impl<D: Dim> NeighbourList<D> {
             .extend(walls.iter().map(|w| w.displacement(t)));
         self.built = true;
         self.rebuilds += 1;
+        self.renew_generation();
         self.scratch = s;
     }
 
@@ -623,6 +676,23 @@ mod tests {
     use super::*;
     use crate::dem::dim::Dim3;
     use glam::DVec3;
+
+    /// A list's generation is its own: a clone, a list read back from a
+    /// checkpoint and a rebuilt list each get a new one.
+    #[test]
+    fn generations_are_never_shared() {
+        let mut nl = NeighbourList::<Dim3>::new(1e-4);
+        let first = nl.generation();
+        let clone = nl.clone();
+        assert_ne!(clone.generation(), first);
+        let text = serde_json::to_string(&nl).unwrap();
+        let read: NeighbourList<Dim3> = serde_json::from_str(&text).unwrap();
+        assert_ne!(read.generation(), first);
+        assert_ne!(read.generation(), clone.generation());
+        assert_eq!(nl.generation(), first, "reading leaves the original's");
+        nl.renew_generation();
+        assert_ne!(nl.generation(), first);
+    }
 
     /// The history merge gives the same histories whatever old key order
     /// it is handed: none, the right one, a stale one of another length,

@@ -34,6 +34,7 @@ use crate::geometry::wall::Wall;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// Problems found while turning a validated case into a world.
@@ -306,6 +307,64 @@ fn pair_kinematics<D: Dim>(
     }
 }
 
+/// Pairs per parallel task of the pair stage. A task fills its batch
+/// across its chunks of [`LANES`] pairs, so that in a loose powder, with a
+/// few touching pairs per chunk, the kernel still runs on full batches
+/// (one per chunk left it mostly padding).
+const TASK_PAIRS: usize = 32 * LANES;
+
+/// Evaluate the batch of touching pairs and write each lane's history and
+/// slot back (`hist` and `slots` indexed as the lanes' `index`); empties it.
+#[inline]
+fn finish_pairs<D: Dim>(
+    batch: &mut Batch,
+    dt: f64,
+    inv_dt: f64,
+    hist: &mut [ContactHistory<D::V>],
+    slots: &mut [PairSlot<D>],
+) {
+    batch.run_pairs::<D::V>(dt, inv_dt);
+    for l in 0..batch.len {
+        let k = batch.index[l] as usize;
+        let h = &mut hist[k];
+        let half_overlap = batch.aux[l];
+        if batch.overlap(l) > 0.0 {
+            // Touching (a contact that forms now started from a fresh
+            // history, as in `evaluate`).
+            h.active = true;
+            batch.history(l, h);
+            slots[k] = PairSlot {
+                force: batch.forces::<D::V>(l).0,
+                moment: D::ang_from3(batch.moment(l)),
+                half_overlap,
+            };
+        } else {
+            // Apart: the contact breaks or never formed.
+            let kin = batch.kinematics::<D::V>(l);
+            let cf = evaluate(&kin, &batch.constants(l), h);
+            slots[k] = PairSlot {
+                force: cf.on_first,
+                moment: D::cross_vv(kin.normal, cf.tangential_on_first),
+                half_overlap,
+            };
+        }
+    }
+    batch.len = 0;
+}
+
+/// Set particle `i`'s bit. Bits are only ever set within a stage, so the
+/// result does not depend on the order in which threads set them.
+#[inline]
+fn mark(bits: &[AtomicU64], i: usize) {
+    bits[i / 64].fetch_or(1 << (i % 64), Ordering::Relaxed);
+}
+
+/// Whether particle `i`'s bit is set.
+#[inline]
+fn marked(bits: &[AtomicU64], i: usize) -> bool {
+    bits[i / 64].load(Ordering::Relaxed) & (1 << (i % 64)) != 0
+}
+
 /// Force and torque on a body of radius `r` from its adjacency `entries`
 /// (pair index × 2, + 1 when the body is the pair's second), summed in
 /// their order. With `SKIP`, the pairs whose bit in `live` is clear are
@@ -355,6 +414,13 @@ pub struct Stepper<D: Dim> {
     /// A mode held at every step whatever the share (set by tests, which
     /// check that the two modes give the same bits).
     forced_mode: Option<bool>,
+    /// The [`NeighbourList::generation`] that `pair_live` was written for
+    /// (0: none).
+    live_generation: u64,
+    /// In the sparse mode, one bit per particle: set when any of its pairs
+    /// has a slot this step. The gather reads no adjacency row of a
+    /// particle whose bit is clear.
+    touched: Vec<AtomicU64>,
     wall_slots: Vec<WallSlot<D>>,
     pub timings: StageTimings,
 }
@@ -366,6 +432,8 @@ impl<D: Dim> Stepper<D> {
             pair_live: vec![],
             sparse: false,
             forced_mode: None,
+            live_generation: 0,
+            touched: vec![],
             wall_slots: vec![],
             timings: StageTimings::default(),
         }
@@ -377,6 +445,12 @@ impl<D: Dim> Stepper<D> {
     pub(crate) fn force_mode(&mut self, sparse: bool) {
         self.forced_mode = Some(sparse);
         self.sparse = sparse;
+    }
+
+    /// Discard the notes kept from the last step (as after a rebuild).
+    #[cfg(test)]
+    pub(crate) fn forget_notes(&mut self) {
+        self.live_generation = 0;
     }
 
     /// Stages 1–4: contact forces at the current time into
@@ -400,6 +474,9 @@ impl<D: Dim> Stepper<D> {
         reserve_total(&mut self.pair_live, chunks);
         self.pair_live.resize(chunks, 0);
         self.wall_slots.resize(nl.walls.len(), WallSlot::default());
+        let words = w.particles.len().div_ceil(64);
+        reserve_total(&mut self.touched, words);
+        self.touched.resize_with(words, AtomicU64::default);
         let sparse = self.sparse;
         let c1 = Instant::now();
         self.timings.neighbour += c1 - clock;
@@ -419,17 +496,29 @@ impl<D: Dim> Stepper<D> {
             Some(pc) if !pc.adhesive() => Batch::with_constants(pc),
             _ => Batch::default(),
         };
+        // The live words of the last step are notes on these very lists
+        // only if no rebuild came in between.
+        let trusted = self.live_generation == nl.generation();
+        self.live_generation = nl.generation();
+        if sparse {
+            for word in &mut self.touched {
+                *word.get_mut() = 0;
+            }
+        }
+        let touched = &self.touched[..];
         nl.pairs
-            .par_chunks(LANES)
-            .zip(nl.pair_hist.par_chunks_mut(LANES))
-            .zip(self.pair_slots.par_chunks_mut(LANES))
-            .zip(self.pair_live.par_iter_mut())
-            .with_min_len(PARALLEL_MIN / LANES)
+            .par_chunks(TASK_PAIRS)
+            .zip(nl.pair_hist.par_chunks_mut(TASK_PAIRS))
+            .zip(self.pair_slots.par_chunks_mut(TASK_PAIRS))
+            .zip(self.pair_live.par_chunks_mut(TASK_PAIRS / LANES))
+            .with_min_len(PARALLEL_MIN.div_ceil(TASK_PAIRS))
             .for_each_init(new_batch, |batch, (((pairs, hist), slots), live)| {
-                // The particle arrays as local slices of one length: then
-                // the checks of `pos[i]` and `pos[j]` cover every other
-                // array's `[i]` and `[j]` (as captures, their lengths were
-                // reloaded and checked again after each store).
+                // The task's and the particles' arrays as local slices of
+                // one length each: then the checks of `pairs[k]`, `pos[i]`
+                // and `pos[j]` cover every other array's (as captures, their
+                // lengths were reloaded and checked again after each store).
+                let m = pairs.len();
+                let (hist, slots) = (&mut hist[..m], &mut slots[..m]);
                 let n = p.pos.len();
                 let (pos, vel, omega, radius, mass) = (
                     &p.pos[..n],
@@ -439,78 +528,66 @@ impl<D: Dim> Stepper<D> {
                     &p.mass[..n],
                 );
                 batch.len = 0;
-                let mut written = 0u32;
-                for (k, ((q, h), slot)) in pairs
-                    .iter()
-                    .zip(hist.iter_mut())
-                    .zip(slots.iter_mut())
-                    .enumerate()
-                {
-                    let (i, j) = (q.first as usize, q.second as usize);
-                    let d = separation(periodic, pos[i], pos[j]);
-                    let (ri, rj) = (radius[i], radius[j]);
-                    let reach = ri + rj;
-                    if !h.active && d.length_squared() > reach * reach {
-                        if !sparse {
-                            *slot = PairSlot::default();
+                for (c, word) in live.iter_mut().enumerate() {
+                    // A pair whose bit was clear at the last step was
+                    // apart and inactive then, and its history was left as
+                    // it was: it is inactive now, without reading it (in a
+                    // loose powder that read was the loop's largest cost).
+                    let before = if trusted { *word } else { u32::MAX };
+                    let mut written = 0u32;
+                    let chunk = c * LANES..((c + 1) * LANES).min(m);
+                    for k in chunk.clone() {
+                        let bit = 1u32 << (k - chunk.start);
+                        let q = pairs[k];
+                        let (i, j) = (q.first as usize, q.second as usize);
+                        let d = separation(periodic, pos[i], pos[j]);
+                        let (ri, rj) = (radius[i], radius[j]);
+                        let reach = ri + rj;
+                        if d.length_squared() > reach * reach
+                            && (before & bit == 0 || !hist[k].active)
+                        {
+                            if !sparse {
+                                slots[k] = PairSlot::default();
+                            }
+                            continue;
                         }
-                        continue;
-                    }
-                    written |= 1u32 << k;
-                    let pc = match uniform {
-                        Some(pc) => pc,
-                        None => {
-                            table.particle_particle(p.material[i] as usize, p.material[j] as usize)
+                        written |= bit;
+                        if sparse {
+                            mark(touched, i);
+                            mark(touched, j);
                         }
-                    };
-                    if pc.adhesive() {
-                        let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
-                        let cf = evaluate(&kin, pc, h);
-                        *slot = PairSlot {
-                            force: cf.on_first,
-                            moment: D::cross_vv(kin.normal, cf.tangential_on_first),
-                            half_overlap: 0.5 * kin.overlap,
+                        let pc = match uniform {
+                            Some(pc) => pc,
+                            None => table
+                                .particle_particle(p.material[i] as usize, p.material[j] as usize),
                         };
-                        continue;
+                        if pc.adhesive() {
+                            let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
+                            let cf = evaluate(&kin, pc, &mut hist[k]);
+                            slots[k] = PairSlot {
+                                force: cf.on_first,
+                                moment: D::cross_vv(kin.normal, cf.tangential_on_first),
+                                half_overlap: 0.5 * kin.overlap,
+                            };
+                            continue;
+                        }
+                        batch.push_pair(
+                            k as u32,
+                            d,
+                            [vel[i], vel[j]],
+                            [D::ang_to3(omega[i]), D::ang_to3(omega[j])],
+                            [ri, rj],
+                            [mass[i], mass[j]],
+                            pc,
+                            &hist[k],
+                        );
+                        if batch.is_full() {
+                            finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
+                        }
                     }
-                    batch.push_pair(
-                        k as u32,
-                        d,
-                        [vel[i], vel[j]],
-                        [D::ang_to3(omega[i]), D::ang_to3(omega[j])],
-                        [ri, rj],
-                        [mass[i], mass[j]],
-                        pc,
-                        h,
-                    );
+                    *word = written;
                 }
-                batch.run_pairs::<D::V>(dt, inv_dt);
-                for l in 0..batch.len {
-                    let k = batch.index[l] as usize;
-                    let h = &mut hist[k];
-                    let half_overlap = batch.aux[l];
-                    if batch.overlap(l) > 0.0 {
-                        // Touching (a contact that forms now started
-                        // from a fresh history, as in `evaluate`).
-                        h.active = true;
-                        batch.history(l, h);
-                        slots[k] = PairSlot {
-                            force: batch.forces::<D::V>(l).0,
-                            moment: D::ang_from3(batch.moment(l)),
-                            half_overlap,
-                        };
-                    } else {
-                        // Apart: the contact breaks or never formed.
-                        let kin = batch.kinematics::<D::V>(l);
-                        let cf = evaluate(&kin, &batch.constants(l), h);
-                        slots[k] = PairSlot {
-                            force: cf.on_first,
-                            moment: D::cross_vv(kin.normal, cf.tangential_on_first),
-                            half_overlap,
-                        };
-                    }
-                }
-                *live = written;
+                finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
             });
         let c2 = Instant::now();
         self.timings.pair_forces += c2 - c1;
@@ -591,6 +668,7 @@ impl<D: Dim> Stepper<D> {
 
         let pair_slots = &self.pair_slots;
         let pair_live = &self.pair_live;
+        let touched = &self.touched[..];
         let wall_slots = &self.wall_slots;
         let nl = &w.neighbours;
         let pm = &mut w.particles;
@@ -619,7 +697,13 @@ impl<D: Dim> Stepper<D> {
                 for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
                     let entries = &adjacency[adj_offsets[k] as usize..adj_offsets[k + 1] as usize];
                     let (mut fs, mut ts) = if sparse {
-                        gather_pairs::<D, true>(entries, pair_slots, pair_live, radius[k])
+                        if marked(touched, base + k) {
+                            gather_pairs::<D, true>(entries, pair_slots, pair_live, radius[k])
+                        } else {
+                            // No pair of this particle has a slot: the
+                            // sum of nothing, as the loop would leave it.
+                            (D::V::ZERO, D::A::ZERO)
+                        }
                     } else {
                         gather_pairs::<D, false>(entries, pair_slots, pair_live, radius[k])
                     };
@@ -777,6 +861,44 @@ mod tests {
         assert_eq!(modes, [true, true], "the adaptive run used both modes");
         assert_eq!(digest(Some(true)).0, adaptive);
         assert_eq!(digest(Some(false)).0, adaptive);
+    }
+
+    /// Passing over the pairs that were apart and inactive at the last
+    /// step, without reading their histories, changes no bit: a flowing
+    /// block stepped with the notes kept, and with them discarded before
+    /// every step (so that every history is read), ends in the same state.
+    #[test]
+    fn notes_on_passed_over_pairs_change_no_bit() {
+        let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
+        let run = |forget: bool| {
+            let mut w = cfg.world::<Dim3>().unwrap();
+            let mut stepper = Stepper::new();
+            let mut kept = 0;
+            for _ in 0..400 {
+                if forget {
+                    stepper.forget_notes();
+                }
+                kept += usize::from(stepper.live_generation == w.neighbours.generation());
+                let (rebuilds, generation) = (w.neighbours.rebuilds, w.neighbours.generation());
+                stepper.step(&mut w).unwrap();
+                let renewed = w.neighbours.generation() != generation;
+                assert_eq!(
+                    renewed,
+                    w.neighbours.rebuilds != rebuilds,
+                    "a rebuild renews"
+                );
+            }
+            (w.state_digest(), kept, w.neighbours.rebuilds)
+        };
+        let (kept_digest, kept, rebuilds) = run(false);
+        let (forgot_digest, forgot, _) = run(true);
+        assert!(
+            rebuilds > 2,
+            "the lists were rebuilt during the run: {rebuilds}"
+        );
+        assert!(kept > 300, "the notes were used at most steps: {kept}");
+        assert_eq!(forgot, 0);
+        assert_eq!(kept_digest, forgot_digest);
     }
 
     /// The pair loop's batch path (kinematics formed in the kernel) gives
