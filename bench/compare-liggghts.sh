@@ -12,13 +12,18 @@
 #   BENCH_STEP_DIVISOR=k  divide every step count by k (smoke test: 50)
 #   BENCH_SIDES="22 37"   lattice sides to run (default "22 37 58")
 #   BENCH_PROCS="1 2"     process/thread counts (default "1 2")
+#   BENCH_REPEAT=r        run each pair r times, alternating (default 2);
+#                         each code's figure is its best run
 #   BENCH_OUT=dir         where to keep the raw outputs
 #   BENCH_REPORT_ONLY=1   print the tables again from the raw outputs in $BENCH_OUT
 #   SC_SETTLE_INPUT=path  in.sc_settle (default: shared/bench/ in or beside the checkout)
 #
 # Each LIGGGHTS run is followed at once by the matching diefill run, so both
 # see much the same machine load; compare ratios from one run of this
-# script. LIGGGHTS' figure is its "Loop time" (set-up excluded); diefill's
+# script. The pair is run BENCH_REPEAT times over (LIGGGHTS, diefill,
+# LIGGGHTS, diefill, ...) and each code is credited with its best run, the
+# usual guard against a run slowed by other work on a shared machine (one
+# code's run alone moved by 15-35 % between runs minutes apart here). LIGGGHTS' figure is its "Loop time" (set-up excluded); diefill's
 # is its step loop (the first neighbour build is set-up, as in LIGGGHTS).
 # Peak memory is /usr/bin/time's maximum RSS for both codes (with mpirun:
 # the largest single process). The CPU share each run got (user + system
@@ -30,6 +35,7 @@ cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
 DIV=${BENCH_STEP_DIVISOR:-1}
+REPEAT=${BENCH_REPEAT:-2}
 SIDES=${BENCH_SIDES:-"22 37 58"}
 PROCS=${BENCH_PROCS:-"1 2"}
 OUT=${BENCH_OUT:-$(mktemp -d /tmp/compare-liggghts.XXXXXX)}
@@ -88,17 +94,20 @@ run_pair() {
     if [ "$variant" = flow ]; then input=$ROOT/bench/in.sc_flow; fi
     local launcher=()
     if [ "$np" -gt 1 ]; then launcher=(mpirun -np "$np"); fi
-    local tag=$variant-n$n-p$np load
+    local tag=$variant-n$n-p$np load r run
     load=$(cut -d' ' -f1 /proc/loadavg)
-    log "$tag: LIGGGHTS, $steps steps (load $load)"
-    (cd "$OUT" && /usr/bin/time -v -o "$tag.liggghts.time" \
-        "${launcher[@]}" liggghts -in "$input" -var n "$n" -var steps "$steps" \
-        -var thevery 1000000 "${lvars[@]}" -log none >"$tag.liggghts.out" 2>&1)
-    log "$tag: diefill"
-    /usr/bin/time -v -o "$OUT/$tag.diefill.time" \
-        "$DIEFILL" bench --particles $((n * n * n)) --steps "$steps" --threads "$np" "$@" \
-        >"$OUT/$tag.diefill.json" 2>"$OUT/$tag.diefill.err"
-    printf '%s\t%s\t%s\t%s\t%s\n' "$variant" "$n" "$steps" "$np" "$load" >>"$RESULTS"
+    for r in $(seq "$REPEAT"); do
+        run=$tag.r$r
+        log "$run: LIGGGHTS, $steps steps (load $(cut -d' ' -f1 /proc/loadavg))"
+        (cd "$OUT" && /usr/bin/time -v -o "$run.liggghts.time" \
+            "${launcher[@]}" liggghts -in "$input" -var n "$n" -var steps "$steps" \
+            -var thevery 1000000 "${lvars[@]}" -log none >"$run.liggghts.out" 2>&1)
+        log "$run: diefill"
+        /usr/bin/time -v -o "$OUT/$run.diefill.time" \
+            "$DIEFILL" bench --particles $((n * n * n)) --steps "$steps" --threads "$np" "$@" \
+            >"$OUT/$run.diefill.json" 2>"$OUT/$run.diefill.err"
+    done
+    printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$variant" "$n" "$steps" "$np" "$load" "$REPEAT" >>"$RESULTS"
 }
 
 measure() {
@@ -150,20 +159,34 @@ def grab(path, pattern, cast=float, default=float("nan")):
     m = re.search(pattern, open(path).read())
     return cast(m.group(1)) if m else default
 
+def loop_time(lout):
+    m = re.search(r"Loop time of ([\d.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms",
+                  open(lout).read())
+    if not m:
+        sys.exit(f"no 'Loop time' in {lout}")
+    return float(m.group(1)), int(m.group(2)), int(m.group(3))
+
 rows = []
 for line in open(f"{out}/results.tsv"):
-    variant, n, steps, np_, load = line.split()
+    fields = line.split()
+    variant, n, steps, np_, load = fields[:5]
+    repeat = int(fields[5]) if len(fields) > 5 else 0
     tag = f"{variant}-n{n}-p{np_}"
-    lout = f"{out}/{tag}.liggghts.out"
-    text = open(lout).read()
-    m = re.search(r"Loop time of ([\d.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms", text)
-    if not m:
-        sys.exit(f"{tag}: no 'Loop time' in {lout}")
-    t, s, atoms = float(m.group(1)), int(m.group(2)), int(m.group(3))
+    # Each code's best run (the raw outputs of older runs have no .rK).
+    runs = [f"{tag}.r{k}" for k in range(1, repeat + 1)] or [tag]
+    lrun = min(runs, key=lambda r: loop_time(f"{out}/{r}.liggghts.out")[0])
+    drun = min(runs, key=lambda r: json.load(open(f"{out}/{r}.diefill.json"))["loop_s"])
+    lout = f"{out}/{lrun}.liggghts.out"
+    t, s, atoms = loop_time(lout)
     zpp = grab(lout, r"RESULT .* Zpp (\S+)")
     zpw = grab(lout, r"RESULT .* Zpw (\S+)")
-    d = json.load(open(f"{out}/{tag}.diefill.json"))
-    lt, dt = f"{out}/{tag}.liggghts.time", f"{out}/{tag}.diefill.time"
+    d = json.load(open(f"{out}/{drun}.diefill.json"))
+    digests = {json.load(open(f"{out}/{r}.diefill.json"))["state_digest"] for r in runs}
+    if len(digests) != 1:
+        sys.exit(f"{tag}: the diefill runs ended in different states: {sorted(digests)}")
+    lt, dt = f"{out}/{lrun}.liggghts.time", f"{out}/{drun}.diefill.time"
+    l_all = [atoms * s / loop_time(f"{out}/{r}.liggghts.out")[0] for r in runs]
+    d_all = [json.load(open(f"{out}/{r}.diefill.json"))["particle_steps_per_s"] for r in runs]
     rss = r"Maximum resident set size \(kbytes\): (\d+)"
     cpu = r"Percent of CPU this job got: (\d+)%"
     rows.append(dict(
@@ -176,12 +199,14 @@ for line in open(f"{out}/results.tsv"):
         l_cpu=grab(lt, cpu, int, -1), d_cpu=grab(dt, cpu, int, -1),
         l_cpu_s=grab(lt, r"User time \(seconds\): (\S+)") + grab(lt, r"System time \(seconds\): (\S+)"),
         d_cpu_s=grab(dt, r"User time \(seconds\): (\S+)") + grab(dt, r"System time \(seconds\): (\S+)"),
-        stages=d["stage_s"], loop=d["loop_s"]))
+        stages=d["stage_s"], loop=d["loop_s"], l_all=l_all, d_all=d_all))
 
 names = {"settle": "sc_settle", "flow": "sc_flow", "rebuild20": "sc_settle, rebuild every 20"}
 before, after = open(f"{out}/cpu_check").read().split()
 print("Two-CPU check (work of two CPU-bound processes at once / one alone; 2.00 = both CPUs free): "
-      f"{before} before, {after} after." + (f" Step counts divided by {div}." if div != "1" else ""))
+      f"{before} before, {after} after." + (f" Step counts divided by {div}." if div != "1" else "")
+      + (f" Each code's best of {len(rows[0]['l_all'])} alternating runs (every run in the last table)."
+         if rows and len(rows[0]["l_all"]) > 1 else ""))
 print()
 print("| benchmark | N | steps | procs/threads | LIGGGHTS M particle-steps/s | diefill M particle-steps/s "
       "| diefill / LIGGGHTS | contacts/particle at end, pp + wall (LIGGGHTS / diefill) "
@@ -202,7 +227,9 @@ print()
 print("| benchmark | N | procs/threads | LIGGGHTS M particle-steps per CPU-s | diefill M particle-steps per CPU-s | diefill / LIGGGHTS |")
 print("|---|---:|---:|---:|---:|---:|")
 for r in rows:
-    lr, dr = r["N"] * r["steps"] / r["l_cpu_s"], r["N"] * r["steps"] / r["d_cpu_s"]
+    # (/usr/bin/time counts in hundredths of a second: a tiny run may read 0)
+    per = lambda cpu_s: r["N"] * r["steps"] / cpu_s if cpu_s > 0 else float("nan")
+    lr, dr = per(r["l_cpu_s"]), per(r["d_cpu_s"])
     print(f"| {names[r['variant']]} | {r['N']:,} | {r['np']} | {lr/1e6:.2f} | {dr/1e6:.2f} | {dr/lr:.2f} |")
 
 by = {(r["variant"], r["N"], r["np"]): r for r in rows}
@@ -226,5 +253,13 @@ for r in rows:
     cells = " | ".join(f"{st[k]:.2f} ({100 * st[k] / r['loop']:.0f} %)"
                        for k in ("neighbour", "pair_forces", "wall_forces", "gather", "integrate"))
     print(f"| {names[r['variant']]} | {r['N']:,} | {r['np']} | {cells} | {r['loop']:.2f} |")
+print()
+print("Every run (M particle-steps/s, in the order run):")
+print()
+print("| benchmark | N | procs/threads | LIGGGHTS | diefill |")
+print("|---|---:|---:|---|---|")
+for r in rows:
+    runs = lambda xs: " / ".join(f"{x/1e6:.2f}" for x in xs)
+    print(f"| {names[r['variant']]} | {r['N']:,} | {r['np']} | {runs(r['l_all'])} | {runs(r['d_all'])} |")
 PY
 log "raw outputs in $OUT"

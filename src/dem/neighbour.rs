@@ -519,6 +519,8 @@ impl<D: Dim> NeighbourList<D> {
         }
         let grid = Grid::new(p, periodic, self.skin);
         grid.bucket(p, s);
+        // After the reordering in `rebuild` the storage is in cell order.
+        let in_cell_order = s.sorted.iter().enumerate().all(|(k, &i)| k as u32 == i);
         let dim = grid.dim;
         let nc = grid.nc;
         let coord = |x: D::V, k: usize| grid.coord(x, k);
@@ -564,7 +566,14 @@ impl<D: Dim> NeighbourList<D> {
                 for &cy in &ry[..ly] {
                     for &cx in &rx[..lx] {
                         let ci = cell_index([cx, cy, cz]);
-                        for idx in s.cell_start[ci]..s.cell_start[ci + 1] {
+                        let (mut lo, hi) = (s.cell_start[ci], s.cell_start[ci + 1]);
+                        if in_cell_order {
+                            // Storage index = cell slot: only j > i can
+                            // pair, so a cell before i's is passed over
+                            // whole (half the cells visited).
+                            lo = lo.max(i as u32 + 1);
+                        }
+                        for idx in lo..hi {
                             let j = s.sorted[idx as usize] as usize;
                             if j <= i {
                                 continue;

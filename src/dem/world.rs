@@ -612,7 +612,12 @@ impl<D: Dim> Stepper<D> {
                     let r = p.radius[i];
                     let prox = wall.proximity(p.pos[i], t);
                     if !wall.present(t) || (!h.active && prox.distance > r) {
-                        *h = Default::default();
+                        // An inactive history is the default already (a
+                        // contact that breaks is reset), so it is written
+                        // only when a wall that is gone leaves an active one.
+                        if h.active {
+                            *h = Default::default();
+                        }
                         *slot = WallSlot::default();
                         continue;
                     }
