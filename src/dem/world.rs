@@ -25,7 +25,7 @@ use crate::cfd::solver::StepReport;
 use crate::dem::contact::batch::{Batch, LANES};
 use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
-use crate::dem::material::PairTable;
+use crate::dem::material::{PairConstants, PairTable};
 use crate::dem::neighbour::{NeighbourList, reserve_total};
 use crate::dem::particles::Particles;
 use crate::dem::timestep::case_rayleigh_step;
@@ -34,6 +34,7 @@ use crate::geometry::wall::Wall;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+use std::cell::RefCell;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
@@ -307,6 +308,23 @@ fn pair_kinematics<D: Dim>(
     }
 }
 
+thread_local! {
+    /// One batch per thread, kept from task to task and step to step: a
+    /// batch built per task cost two passes over its 17 KiB (building it
+    /// and moving it into place) for every task of every step.
+    static BATCH: RefCell<Batch> = RefCell::new(Batch::default());
+}
+
+/// Run `f` with this thread's batch, emptied and set to the constants
+/// `pc` (see [`Batch::use_constants`]). `f` must not start parallel work
+/// (a task stolen meanwhile would find the batch taken).
+fn with_batch<R>(pc: Option<&PairConstants>, f: impl FnOnce(&mut Batch) -> R) -> R {
+    BATCH.with_borrow_mut(|batch| {
+        batch.use_constants(pc);
+        f(batch)
+    })
+}
+
 /// Pairs per parallel task of the pair stage. A task fills its batch
 /// across its chunks of [`LANES`] pairs, so that in a loose powder, with a
 /// few touching pairs per chunk, the kernel still runs on full batches
@@ -492,10 +510,7 @@ impl<D: Dim> Stepper<D> {
             }
             _ => None,
         };
-        let new_batch = || match uniform {
-            Some(pc) if !pc.adhesive() => Batch::with_constants(pc),
-            _ => Batch::default(),
-        };
+        let batch_constants = uniform.filter(|pc| !pc.adhesive());
         // The live words of the last step are notes on these very lists
         // only if no rebuild came in between.
         let trusted = self.live_generation == nl.generation();
@@ -512,82 +527,85 @@ impl<D: Dim> Stepper<D> {
             .zip(self.pair_slots.par_chunks_mut(TASK_PAIRS))
             .zip(self.pair_live.par_chunks_mut(TASK_PAIRS / LANES))
             .with_min_len(PARALLEL_MIN.div_ceil(TASK_PAIRS))
-            .for_each_init(new_batch, |batch, (((pairs, hist), slots), live)| {
-                // The task's and the particles' arrays as local slices of
-                // one length each: then the checks of `pairs[k]`, `pos[i]`
-                // and `pos[j]` cover every other array's (as captures, their
-                // lengths were reloaded and checked again after each store).
-                let m = pairs.len();
-                let (hist, slots) = (&mut hist[..m], &mut slots[..m]);
-                let n = p.pos.len();
-                let (pos, vel, omega, radius, mass) = (
-                    &p.pos[..n],
-                    &p.vel[..n],
-                    &p.omega[..n],
-                    &p.radius[..n],
-                    &p.mass[..n],
-                );
-                batch.len = 0;
-                for (c, word) in live.iter_mut().enumerate() {
-                    // A pair whose bit was clear at the last step was
-                    // apart and inactive then, and its history was left as
-                    // it was: it is inactive now, without reading it (in a
-                    // loose powder that read was the loop's largest cost).
-                    let before = if trusted { *word } else { u32::MAX };
-                    let mut written = 0u32;
-                    let chunk = c * LANES..((c + 1) * LANES).min(m);
-                    for k in chunk.clone() {
-                        let bit = 1u32 << (k - chunk.start);
-                        let q = pairs[k];
-                        let (i, j) = (q.first as usize, q.second as usize);
-                        let d = separation(periodic, pos[i], pos[j]);
-                        let (ri, rj) = (radius[i], radius[j]);
-                        let reach = ri + rj;
-                        if d.length_squared() > reach * reach
-                            && (before & bit == 0 || !hist[k].active)
-                        {
-                            if !sparse {
-                                slots[k] = PairSlot::default();
+            .for_each(|(((pairs, hist), slots), live)| {
+                with_batch(batch_constants, |batch| {
+                    // The task's and the particles' arrays as local slices of
+                    // one length each: then the checks of `pairs[k]`, `pos[i]`
+                    // and `pos[j]` cover every other array's (as captures, their
+                    // lengths were reloaded and checked again after each store).
+                    let m = pairs.len();
+                    let (hist, slots) = (&mut hist[..m], &mut slots[..m]);
+                    let n = p.pos.len();
+                    let (pos, vel, omega, radius, mass) = (
+                        &p.pos[..n],
+                        &p.vel[..n],
+                        &p.omega[..n],
+                        &p.radius[..n],
+                        &p.mass[..n],
+                    );
+                    for (c, word) in live.iter_mut().enumerate() {
+                        // A pair whose bit was clear at the last step was
+                        // apart and inactive then, and its history was left as
+                        // it was: it is inactive now, without reading it (in a
+                        // loose powder that read was the loop's largest cost).
+                        let before = if trusted { *word } else { u32::MAX };
+                        let mut written = 0u32;
+                        let chunk = c * LANES..((c + 1) * LANES).min(m);
+                        for k in chunk.clone() {
+                            let bit = 1u32 << (k - chunk.start);
+                            let q = pairs[k];
+                            let (i, j) = (q.first as usize, q.second as usize);
+                            let d = separation(periodic, pos[i], pos[j]);
+                            let (ri, rj) = (radius[i], radius[j]);
+                            let reach = ri + rj;
+                            if d.length_squared() > reach * reach
+                                && (before & bit == 0 || !hist[k].active)
+                            {
+                                if !sparse {
+                                    slots[k] = PairSlot::default();
+                                }
+                                continue;
                             }
-                            continue;
-                        }
-                        written |= bit;
-                        if sparse {
-                            mark(touched, i);
-                            mark(touched, j);
-                        }
-                        let pc = match uniform {
-                            Some(pc) => pc,
-                            None => table
-                                .particle_particle(p.material[i] as usize, p.material[j] as usize),
-                        };
-                        if pc.adhesive() {
-                            let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
-                            let cf = evaluate(&kin, pc, &mut hist[k]);
-                            slots[k] = PairSlot {
-                                force: cf.on_first,
-                                moment: D::cross_vv(kin.normal, cf.tangential_on_first),
-                                half_overlap: 0.5 * kin.overlap,
+                            written |= bit;
+                            if sparse {
+                                mark(touched, i);
+                                mark(touched, j);
+                            }
+                            let pc = match uniform {
+                                Some(pc) => pc,
+                                None => table.particle_particle(
+                                    p.material[i] as usize,
+                                    p.material[j] as usize,
+                                ),
                             };
-                            continue;
+                            if pc.adhesive() {
+                                let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
+                                let cf = evaluate(&kin, pc, &mut hist[k]);
+                                slots[k] = PairSlot {
+                                    force: cf.on_first,
+                                    moment: D::cross_vv(kin.normal, cf.tangential_on_first),
+                                    half_overlap: 0.5 * kin.overlap,
+                                };
+                                continue;
+                            }
+                            batch.push_pair(
+                                k as u32,
+                                d,
+                                [vel[i], vel[j]],
+                                [D::ang_to3(omega[i]), D::ang_to3(omega[j])],
+                                [ri, rj],
+                                [mass[i], mass[j]],
+                                pc,
+                                &hist[k],
+                            );
+                            if batch.is_full() {
+                                finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
+                            }
                         }
-                        batch.push_pair(
-                            k as u32,
-                            d,
-                            [vel[i], vel[j]],
-                            [D::ang_to3(omega[i]), D::ang_to3(omega[j])],
-                            [ri, rj],
-                            [mass[i], mass[j]],
-                            pc,
-                            &hist[k],
-                        );
-                        if batch.is_full() {
-                            finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
-                        }
+                        *word = written;
                     }
-                    *word = written;
-                }
-                finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
+                    finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
+                })
             });
         let c2 = Instant::now();
         self.timings.pair_forces += c2 - c1;
@@ -599,74 +617,75 @@ impl<D: Dim> Stepper<D> {
             .zip(nl.wall_hist.par_chunks_mut(LANES))
             .zip(self.wall_slots.par_chunks_mut(LANES))
             .with_min_len(PARALLEL_MIN_WALLS / LANES)
-            .for_each_init(Batch::default, |batch, ((cands, hist), slots)| {
-                batch.len = 0;
-                for (k, ((q, h), slot)) in cands
-                    .iter()
-                    .zip(hist.iter_mut())
-                    .zip(slots.iter_mut())
-                    .enumerate()
-                {
-                    let i = q.particle as usize;
-                    let wall = &walls[q.wall as usize];
-                    let r = p.radius[i];
-                    let prox = wall.proximity(p.pos[i], t);
-                    if !wall.present(t) || (!h.active && prox.distance > r) {
-                        // An inactive history is the default already (a
-                        // contact that breaks is reset), so it is written
-                        // only when a wall that is gone leaves an active one.
-                        if h.active {
-                            *h = Default::default();
+            .for_each(|((cands, hist), slots)| {
+                with_batch(None, |batch| {
+                    for (k, ((q, h), slot)) in cands
+                        .iter()
+                        .zip(hist.iter_mut())
+                        .zip(slots.iter_mut())
+                        .enumerate()
+                    {
+                        let i = q.particle as usize;
+                        let wall = &walls[q.wall as usize];
+                        let r = p.radius[i];
+                        let prox = wall.proximity(p.pos[i], t);
+                        if !wall.present(t) || (!h.active && prox.distance > r) {
+                            // An inactive history is the default already (a
+                            // contact that breaks is reset), so it is written
+                            // only when a wall that is gone leaves an active one.
+                            if h.active {
+                                *h = Default::default();
+                            }
+                            *slot = WallSlot::default();
+                            continue;
                         }
-                        *slot = WallSlot::default();
-                        continue;
-                    }
-                    let overlap = r - prox.distance;
-                    let n = prox.normal;
-                    let lever = prox.distance;
-                    let vc =
-                        p.vel[i] + D::cross_av(p.omega[i], n * lever) - wall.velocity_at(t_mid);
-                    let vt = vc - n * vc.dot(n);
-                    let kin = ContactKinematics {
-                        normal: n,
-                        overlap,
-                        d_overlap: vc.dot(n) * dt,
-                        d_delta_t: vt * dt,
-                        r_star: r,
-                        m_star: p.mass[i],
-                        dt,
-                        inv_dt,
-                    };
-                    let pc = table.particle_wall(p.material[i] as usize, wall.material);
-                    if overlap > 0.0 && !pc.adhesive() {
-                        // Touching, not adhesive: to the batch (a contact
-                        // that forms now starts from a fresh history, as
-                        // in `evaluate`).
-                        if !h.active {
-                            *h = ContactHistory {
-                                active: true,
-                                ..Default::default()
-                            };
+                        let overlap = r - prox.distance;
+                        let n = prox.normal;
+                        let lever = prox.distance;
+                        let vc =
+                            p.vel[i] + D::cross_av(p.omega[i], n * lever) - wall.velocity_at(t_mid);
+                        let vt = vc - n * vc.dot(n);
+                        let kin = ContactKinematics {
+                            normal: n,
+                            overlap,
+                            d_overlap: vc.dot(n) * dt,
+                            d_delta_t: vt * dt,
+                            r_star: r,
+                            m_star: p.mass[i],
+                            dt,
+                            inv_dt,
+                        };
+                        let pc = table.particle_wall(p.material[i] as usize, wall.material);
+                        if overlap > 0.0 && !pc.adhesive() {
+                            // Touching, not adhesive: to the batch (a contact
+                            // that forms now starts from a fresh history, as
+                            // in `evaluate`).
+                            if !h.active {
+                                *h = ContactHistory {
+                                    active: true,
+                                    ..Default::default()
+                                };
+                            }
+                            batch.push(k as u32, lever, &kin, pc, h);
+                            continue;
                         }
-                        batch.push(k as u32, lever, &kin, pc, h);
-                        continue;
+                        let cf = evaluate(&kin, pc, h);
+                        *slot = WallSlot {
+                            force: cf.on_first,
+                            torque: D::cross_vv(n * lever, cf.tangential_on_first),
+                        };
                     }
-                    let cf = evaluate(&kin, pc, h);
-                    *slot = WallSlot {
-                        force: cf.on_first,
-                        torque: D::cross_vv(n * lever, cf.tangential_on_first),
-                    };
-                }
-                batch.run::<D::V>();
-                for l in 0..batch.len {
-                    let k = batch.index[l] as usize;
-                    batch.history(l, &mut hist[k]);
-                    let (force, tangential) = batch.forces::<D::V>(l);
-                    slots[k] = WallSlot {
-                        force,
-                        torque: D::cross_vv(batch.normal::<D::V>(l) * batch.aux[l], tangential),
-                    };
-                }
+                    batch.run::<D::V>();
+                    for l in 0..batch.len {
+                        let k = batch.index[l] as usize;
+                        batch.history(l, &mut hist[k]);
+                        let (force, tangential) = batch.forces::<D::V>(l);
+                        slots[k] = WallSlot {
+                            force,
+                            torque: D::cross_vv(batch.normal::<D::V>(l) * batch.aux[l], tangential),
+                        };
+                    }
+                })
             });
         let c3 = Instant::now();
         self.timings.wall_forces += c3 - c2;

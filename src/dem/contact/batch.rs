@@ -209,13 +209,28 @@ impl Batch {
     /// stored in every lane once, not once per pair, and
     /// [`push_pair`](Self::push_pair) must then be given the same `pc`.
     pub fn with_constants(pc: &PairConstants) -> Batch {
-        debug_assert!(!pc.adhesive());
         let mut b = Batch::default();
-        for l in 0..LANES {
-            b.set_constants(l, pc);
-        }
-        b.uniform = true;
+        b.use_constants(Some(pc));
         b
+    }
+
+    /// Make a batch in use one for pairs of the (non-adhesive) constants
+    /// `pc`, as [`with_constants`](Self::with_constants) makes a new one,
+    /// or (`None`) one whose pairs bring their own constants. A batch kept
+    /// from task to task is set so rather than built anew: a new one is
+    /// built and then moved, two passes over its 17 KiB.
+    pub fn use_constants(&mut self, pc: Option<&PairConstants>) {
+        match pc {
+            Some(pc) => {
+                debug_assert!(!pc.adhesive());
+                for l in 0..LANES {
+                    self.set_constants(l, pc);
+                }
+                self.uniform = true;
+            }
+            None => self.uniform = false,
+        }
+        self.len = 0;
     }
 
     #[inline(always)]
