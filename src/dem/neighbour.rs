@@ -64,7 +64,7 @@ pub type AdjEntry = u32;
 /// notes from one step to the next (which pairs it passed over); they are
 /// valid only for the lists they were taken from, and this stamp says
 /// whether those are still the lists at hand.
-#[derive(Debug, PartialEq, Eq)]
+#[derive(Debug)]
 pub struct Generation(u64);
 
 impl Generation {

@@ -87,7 +87,7 @@ pub struct Batch {
     st: Stages,
     dt: f64,
     /// Every pair has the constants already in the lanes (see
-    /// [`Batch::with_constants`]); `push_pair` does not store them.
+    /// [`Batch::use_constants`]); `push_pair` does not store them.
     uniform: bool,
 }
 
@@ -204,21 +204,13 @@ fn put<V: Vector>(a: &mut [[f64; LANES]; 3], l: usize, v: V) {
 }
 
 impl Batch {
-    /// A batch for pairs that all have the (non-adhesive) constants `pc`,
-    /// as when every particle is of one material: the constants are
-    /// stored in every lane once, not once per pair, and
-    /// [`push_pair`](Self::push_pair) must then be given the same `pc`.
-    pub fn with_constants(pc: &PairConstants) -> Batch {
-        let mut b = Batch::default();
-        b.use_constants(Some(pc));
-        b
-    }
-
-    /// Make a batch in use one for pairs of the (non-adhesive) constants
-    /// `pc`, as [`with_constants`](Self::with_constants) makes a new one,
-    /// or (`None`) one whose pairs bring their own constants. A batch kept
-    /// from task to task is set so rather than built anew: a new one is
-    /// built and then moved, two passes over its 17 KiB.
+    /// Empty the batch and set it for pairs that all have the
+    /// (non-adhesive) constants `pc`, as when every particle is of one
+    /// material: the constants are stored in every lane once, not once per
+    /// pair, and [`push_pair`](Self::push_pair) must then be given the same
+    /// `pc`. With `None`, each pair brings its own constants. A batch kept
+    /// from task to task is set so rather than built anew (a new one is
+    /// built and then moved, two passes over its 17 KiB).
     pub fn use_constants(&mut self, pc: Option<&PairConstants>) {
         match pc {
             Some(pc) => {
