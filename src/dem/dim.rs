@@ -47,6 +47,14 @@ pub trait Vector:
     /// The first `DIM` components of `a`.
     fn from_array3(a: [f64; 3]) -> Self;
     fn is_finite(self) -> bool;
+    /// Every component with its sign bit XORed with bit 63 of `mask` (0:
+    /// unchanged; 1 << 63: negated). For any non-NaN value this is
+    /// bitwise a multiplication by ±1.0, in one integer operation per
+    /// component rather than a conversion and a multiplication.
+    #[inline(always)]
+    fn flip_sign(self, mask: u64) -> Self {
+        Self::from_array3(self.to_array3().map(|x| f64::from_bits(x.to_bits() ^ mask)))
+    }
     /// Component-wise min and max (for bounding boxes).
     fn min(self, o: Self) -> Self;
     fn max(self, o: Self) -> Self;

@@ -7,9 +7,11 @@
 //! (rapier's `PhysicsPipeline`):
 //!
 //! 1. neighbour update (if the Verlet skin is exceeded),
-//! 2. particle–particle contact forces, one slot per candidate pair, in parallel,
-//! 3. particle–wall contact forces, one slot per candidate, in parallel,
-//! 4. gather: each particle sums its slots in a fixed (key) order,
+//! 2. particle–wall contact forces, one slot per candidate, in parallel,
+//! 3. particle–particle contact forces, one slot per candidate pair, in
+//!    parallel, and
+//! 4. gather: each particle sums its slots in a fixed (key) order; 3 and 4
+//!    alternate band by band over the pair list (see [`Bands`]),
 //! 5. gas coupling every n steps ([`crate::cfd`]): void fraction, gas
 //!    step, fluid–particle forces,
 //! 6. (observers look at the world here: positions and forces at time t)
@@ -331,6 +333,113 @@ fn with_batch<R>(pc: Option<&PairConstants>, f: impl FnOnce(&mut Batch) -> R) ->
 /// (one per chunk left it mostly padding).
 const TASK_PAIRS: usize = 32 * LANES;
 
+/// Pairs per band of the pair stage (a power of two and a multiple of
+/// [`TASK_PAIRS`]).
+const BAND_PAIRS: usize = 16 * TASK_PAIRS;
+
+/// One band: the pairs before `pairs` are evaluated once it is done, and
+/// with them every pair of each particle before `particles`.
+#[derive(Debug, Clone, Copy)]
+struct Band {
+    pairs: u32,
+    particles: u32,
+}
+
+/// The pair stage's schedule in bands of [`BAND_PAIRS`] pairs, and the
+/// ring of slots it needs.
+///
+/// The pairs are listed by their lower storage index, so a particle's
+/// pairs all come at or before its own group: once the pairs before pair
+/// `e` are evaluated, every particle below `e`'s lower index can be summed.
+/// After each band the gather sums the particles it completed, reading
+/// slots written moments before (in one pass over all pairs, then all
+/// particles, the slots of a 50,000-particle bed, 8 MiB, went out to
+/// memory between their writing and their reading).
+///
+/// The slots then live in a ring: pair k's slot is `k & mask`. A band's
+/// sums read pairs no further back than the ring's length, so no slot is
+/// overwritten before it is read; the ring is a few bands long, not one
+/// slot per pair. A list too short to split (or whose partners lie too
+/// far apart in storage, as across a periodic boundary) is one band, with
+/// one slot per pair (`mask` all ones).
+#[derive(Debug)]
+struct Bands {
+    /// Pairs per band: [`BAND_PAIRS`] (smaller in tests, a power of two
+    /// and a multiple of [`TASK_PAIRS`]).
+    size: usize,
+    ends: Vec<Band>,
+    mask: usize,
+    /// The ring's length.
+    slots: usize,
+    /// The lists and particle count the plan is for.
+    generation: u64,
+    pairs: usize,
+    particles: usize,
+}
+
+impl Default for Bands {
+    fn default() -> Self {
+        Bands {
+            size: BAND_PAIRS,
+            ends: vec![],
+            mask: usize::MAX,
+            slots: 0,
+            generation: 0,
+            pairs: 0,
+            particles: 0,
+        }
+    }
+}
+
+impl Bands {
+    fn fits<D: Dim>(&self, nl: &NeighbourList<D>, particles: usize) -> bool {
+        self.generation == nl.generation()
+            && self.pairs == nl.pairs.len()
+            && self.particles == particles
+    }
+
+    fn plan<D: Dim>(&mut self, nl: &NeighbourList<D>, particles: usize) {
+        let n_pairs = nl.pairs.len();
+        (self.generation, self.pairs, self.particles) = (nl.generation(), n_pairs, particles);
+        let lower = |k: usize| nl.pairs[k].first.min(nl.pairs[k].second) as usize;
+        let size = self.size;
+        debug_assert!(size.is_power_of_two() && size.is_multiple_of(TASK_PAIRS));
+        reserve_total(&mut self.ends, n_pairs / size + 1);
+        self.ends.clear();
+        let mut reach = 0;
+        let mut from = 0;
+        let mut end = 0;
+        while end < n_pairs && n_pairs >= 2 * size {
+            end = (end + size).min(n_pairs);
+            let upto = if end == n_pairs {
+                particles
+            } else {
+                lower(end)
+            };
+            // The earliest pair that the sums of this band's particles read.
+            let rows = &nl.adjacency[nl.adj_offsets[from] as usize..nl.adj_offsets[upto] as usize];
+            let earliest = rows.iter().map(|&e| (e >> 1) as usize).min().unwrap_or(end);
+            reach = reach.max(end - earliest);
+            self.ends.push(Band {
+                pairs: end as u32,
+                particles: upto as u32,
+            });
+            from = upto;
+        }
+        let ring = reach.next_power_of_two().max(size);
+        if self.ends.is_empty() || ring >= n_pairs {
+            self.ends.clear();
+            self.ends.push(Band {
+                pairs: n_pairs as u32,
+                particles: particles as u32,
+            });
+            (self.mask, self.slots) = (usize::MAX, n_pairs);
+        } else {
+            (self.mask, self.slots) = (ring - 1, ring);
+        }
+    }
+}
+
 /// Evaluate the batch of touching pairs and write each lane's history and
 /// slot back (`hist` and `slots` indexed as the lanes' `index`); empties it.
 #[inline]
@@ -392,6 +501,7 @@ fn marked(bits: &[AtomicU64], i: usize) -> bool {
 fn gather_pairs<D: Dim, const SKIP: bool>(
     entries: &[u32],
     slots: &[PairSlot<D>],
+    mask: usize,
     live: &[u32],
     r: f64,
 ) -> (D::V, D::A) {
@@ -402,12 +512,11 @@ fn gather_pairs<D: Dim, const SKIP: bool>(
         if SKIP && live[pair / LANES] & (1 << (pair % LANES)) == 0 {
             continue;
         }
-        let s = &slots[pair];
-        // +force for the first body, −force for the second: a
-        // multiplication by ±1 is exact, so this is bitwise the branchy
-        // sum, without a hard-to-predict branch.
-        let sign = 1.0 - 2.0 * (e & 1) as f64;
-        fs += s.force * sign;
+        let s = &slots[pair & mask];
+        // +force for the first body, −force for the second: the sign bit
+        // flipped by the entry's low bit is exactly the negation, so this
+        // is bitwise the branchy sum, without a hard-to-predict branch.
+        fs += s.force.flip_sign(u64::from(e & 1) << 63);
         ts += s.moment * (r - s.half_overlap);
     }
     (fs, ts)
@@ -416,6 +525,7 @@ fn gather_pairs<D: Dim, const SKIP: bool>(
 /// Advances a [`World`]; owns only scratch memory and timers.
 #[derive(Debug, Default)]
 pub struct Stepper<D: Dim> {
+    /// The slot ring (see [`Bands`]).
     pair_slots: Vec<PairSlot<D>>,
     /// One word per chunk of [`LANES`] pairs: bit k is set when the
     /// chunk's slot k holds this step's contribution.
@@ -439,6 +549,8 @@ pub struct Stepper<D: Dim> {
     /// has a slot this step. The gather reads no adjacency row of a
     /// particle whose bit is clear.
     touched: Vec<AtomicU64>,
+    /// The bands of the pair stage and the gather, and the slot ring.
+    bands: Bands,
     wall_slots: Vec<WallSlot<D>>,
     pub timings: StageTimings,
 }
@@ -452,6 +564,7 @@ impl<D: Dim> Stepper<D> {
             forced_mode: None,
             live_generation: 0,
             touched: vec![],
+            bands: Bands::default(),
             wall_slots: vec![],
             timings: StageTimings::default(),
         }
@@ -465,6 +578,16 @@ impl<D: Dim> Stepper<D> {
         self.sparse = sparse;
     }
 
+    /// Run the pair stage in bands of `pairs` pairs (a power of two and a
+    /// multiple of [`TASK_PAIRS`]) from the next step on.
+    #[cfg(test)]
+    pub(crate) fn set_band_pairs(&mut self, pairs: usize) {
+        self.bands = Bands {
+            size: pairs,
+            ..Bands::default()
+        };
+    }
+
     /// Discard the notes kept from the last step (as after a rebuild).
     #[cfg(test)]
     pub(crate) fn forget_notes(&mut self) {
@@ -473,6 +596,12 @@ impl<D: Dim> Stepper<D> {
 
     /// Stages 1–4: contact forces at the current time into
     /// `particles.force` / `particles.torque`.
+    ///
+    /// The pair stage and the gather run band by band (see [`Bands`]): the
+    /// pairs of one band, then the sums of the particles that band
+    /// completes, which read slots written moments before. Each slot and
+    /// each sum is the same as in one pass over all pairs and then all
+    /// particles, so the bits do not depend on the bands.
     pub fn compute_forces(&mut self, w: &mut World<D>) {
         let t = w.time;
         let dt = w.dt;
@@ -485,9 +614,13 @@ impl<D: Dim> Stepper<D> {
                 .rebuild(&mut w.particles, &w.walls, t, &w.periodic);
         }
         let nl = &mut w.neighbours;
-        reserve_total(&mut self.pair_slots, nl.pairs.len());
+        if !self.bands.fits(nl, w.particles.len()) {
+            self.bands.plan(nl, w.particles.len());
+        }
+        let ring = self.bands.slots;
+        reserve_total(&mut self.pair_slots, ring);
         reserve_total(&mut self.wall_slots, nl.walls.len());
-        self.pair_slots.resize(nl.pairs.len(), PairSlot::default());
+        self.pair_slots.resize(ring, PairSlot::default());
         let chunks = nl.pairs.len().div_ceil(LANES);
         reserve_total(&mut self.pair_live, chunks);
         self.pair_live.resize(chunks, 0);
@@ -499,117 +632,13 @@ impl<D: Dim> Stepper<D> {
         let c1 = Instant::now();
         self.timings.neighbour += c1 - clock;
 
+        // The sums go into these (moved out and back, no copy), so that the
+        // pair stage of the next band can read the particles meanwhile.
+        let mut force_out = std::mem::take(&mut w.particles.force);
+        let mut torque_out = std::mem::take(&mut w.particles.torque);
         let p = &w.particles;
         let table = &w.table;
         let periodic = &w.periodic;
-        // One particle material (the common case): one set of pair
-        // constants, looked up once rather than per pair.
-        let uniform = match p.material.split_first() {
-            Some((&m, rest)) if rest.iter().all(|&o| o == m) => {
-                Some(table.particle_particle(m as usize, m as usize))
-            }
-            _ => None,
-        };
-        let batch_constants = uniform.filter(|pc| !pc.adhesive());
-        // The live words of the last step are notes on these very lists
-        // only if no rebuild came in between.
-        let trusted = self.live_generation == nl.generation();
-        self.live_generation = nl.generation();
-        if sparse {
-            for word in &mut self.touched {
-                *word.get_mut() = 0;
-            }
-        }
-        let touched = &self.touched[..];
-        nl.pairs
-            .par_chunks(TASK_PAIRS)
-            .zip(nl.pair_hist.par_chunks_mut(TASK_PAIRS))
-            .zip(self.pair_slots.par_chunks_mut(TASK_PAIRS))
-            .zip(self.pair_live.par_chunks_mut(TASK_PAIRS / LANES))
-            .with_min_len(PARALLEL_MIN.div_ceil(TASK_PAIRS))
-            .for_each(|(((pairs, hist), slots), live)| {
-                with_batch(batch_constants, |batch| {
-                    // The task's and the particles' arrays as local slices of
-                    // one length each: then the checks of `pairs[k]`, `pos[i]`
-                    // and `pos[j]` cover every other array's (as captures, their
-                    // lengths were reloaded and checked again after each store).
-                    let m = pairs.len();
-                    let (hist, slots) = (&mut hist[..m], &mut slots[..m]);
-                    let n = p.pos.len();
-                    let (pos, vel, omega, radius, mass) = (
-                        &p.pos[..n],
-                        &p.vel[..n],
-                        &p.omega[..n],
-                        &p.radius[..n],
-                        &p.mass[..n],
-                    );
-                    for (c, word) in live.iter_mut().enumerate() {
-                        // A pair whose bit was clear at the last step was
-                        // apart and inactive then, and its history was left as
-                        // it was: it is inactive now, without reading it (in a
-                        // loose powder that read was the loop's largest cost).
-                        let before = if trusted { *word } else { u32::MAX };
-                        let mut written = 0u32;
-                        let chunk = c * LANES..((c + 1) * LANES).min(m);
-                        for k in chunk.clone() {
-                            let bit = 1u32 << (k - chunk.start);
-                            let q = pairs[k];
-                            let (i, j) = (q.first as usize, q.second as usize);
-                            let d = separation(periodic, pos[i], pos[j]);
-                            let (ri, rj) = (radius[i], radius[j]);
-                            let reach = ri + rj;
-                            if d.length_squared() > reach * reach
-                                && (before & bit == 0 || !hist[k].active)
-                            {
-                                if !sparse {
-                                    slots[k] = PairSlot::default();
-                                }
-                                continue;
-                            }
-                            written |= bit;
-                            if sparse {
-                                mark(touched, i);
-                                mark(touched, j);
-                            }
-                            let pc = match uniform {
-                                Some(pc) => pc,
-                                None => table.particle_particle(
-                                    p.material[i] as usize,
-                                    p.material[j] as usize,
-                                ),
-                            };
-                            if pc.adhesive() {
-                                let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
-                                let cf = evaluate(&kin, pc, &mut hist[k]);
-                                slots[k] = PairSlot {
-                                    force: cf.on_first,
-                                    moment: D::cross_vv(kin.normal, cf.tangential_on_first),
-                                    half_overlap: 0.5 * kin.overlap,
-                                };
-                                continue;
-                            }
-                            batch.push_pair(
-                                k as u32,
-                                d,
-                                [vel[i], vel[j]],
-                                [D::ang_to3(omega[i]), D::ang_to3(omega[j])],
-                                [ri, rj],
-                                [mass[i], mass[j]],
-                                pc,
-                                &hist[k],
-                            );
-                            if batch.is_full() {
-                                finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
-                            }
-                        }
-                        *word = written;
-                    }
-                    finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
-                })
-            });
-        let c2 = Instant::now();
-        self.timings.pair_forces += c2 - c1;
-
         let walls = &w.walls;
         let t_mid = t - 0.5 * dt;
         nl.walls
@@ -687,63 +716,193 @@ impl<D: Dim> Stepper<D> {
                     }
                 })
             });
-        let c3 = Instant::now();
-        self.timings.wall_forces += c3 - c2;
 
-        let pair_slots = &self.pair_slots;
-        let pair_live = &self.pair_live;
+        let c2 = Instant::now();
+        self.timings.wall_forces += c2 - c1;
+
+        // One particle material (the common case): one set of pair
+        // constants, looked up once rather than per pair.
+        let uniform = match p.material.split_first() {
+            Some((&m, rest)) if rest.iter().all(|&o| o == m) => {
+                Some(table.particle_particle(m as usize, m as usize))
+            }
+            _ => None,
+        };
+        let batch_constants = uniform.filter(|pc| !pc.adhesive());
+        // The live words of the last step are notes on these very lists
+        // only if no rebuild came in between.
+        let trusted = self.live_generation == nl.generation();
+        self.live_generation = nl.generation();
+        if sparse {
+            for word in &mut self.touched {
+                *word.get_mut() = 0;
+            }
+        }
         let touched = &self.touched[..];
         let wall_slots = &self.wall_slots;
-        let nl = &w.neighbours;
-        let pm = &mut w.particles;
-        let radius = &pm.radius;
-        // In runs of particles, so that the per-particle work is a loop
-        // body (with the arrays' bases and the offset windows hoisted), not
-        // a call per particle.
-        const RUN: usize = 256;
-        pm.force
-            .par_chunks_mut(RUN)
-            .zip(pm.torque.par_chunks_mut(RUN))
-            .enumerate()
-            .with_min_len(PARALLEL_MIN / RUN)
-            .for_each(|(c, (forces, torques))| {
-                let (pair_slots, pair_live, adjacency, wall_slots) = (
-                    &pair_slots[..],
-                    &pair_live[..],
-                    &nl.adjacency[..],
-                    &wall_slots[..],
-                );
-                let base = c * RUN;
-                let len = forces.len();
-                let radius = &radius[base..base + len];
-                let adj_offsets = &nl.adj_offsets[base..=base + len];
-                let wall_offsets = &nl.wall_offsets[base..=base + len];
-                for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
-                    let entries = &adjacency[adj_offsets[k] as usize..adj_offsets[k + 1] as usize];
-                    let (mut fs, mut ts) = if sparse {
-                        if marked(touched, base + k) {
-                            gather_pairs::<D, true>(entries, pair_slots, pair_live, radius[k])
-                        } else {
-                            // No pair of this particle has a slot: the
-                            // sum of nothing, as the loop would leave it.
-                            (D::V::ZERO, D::A::ZERO)
+        let mask = self.bands.mask;
+        let radius = &p.radius;
+        let (pairs_all, adjacency, adj_offsets, wall_offsets) = (
+            &nl.pairs[..],
+            &nl.adjacency[..],
+            &nl.adj_offsets[..],
+            &nl.wall_offsets[..],
+        );
+        let mut pair_time = Duration::ZERO;
+        let mut gather_time = Duration::ZERO;
+        let (mut pair_start, mut particle_start) = (0, 0);
+        for band in &self.bands.ends {
+            let clock = Instant::now();
+            let (pair_end, particle_end) = (band.pairs as usize, band.particles as usize);
+            let ring_start = pair_start & mask;
+            let len = pair_end - pair_start;
+            pairs_all[pair_start..pair_end]
+                .par_chunks(TASK_PAIRS)
+                .zip(nl.pair_hist[pair_start..pair_end].par_chunks_mut(TASK_PAIRS))
+                .zip(self.pair_slots[ring_start..ring_start + len].par_chunks_mut(TASK_PAIRS))
+                .zip(
+                    self.pair_live[pair_start / LANES..pair_end.div_ceil(LANES)]
+                        .par_chunks_mut(TASK_PAIRS / LANES),
+                )
+                .with_min_len(PARALLEL_MIN.div_ceil(TASK_PAIRS))
+                .for_each(|(((pairs, hist), slots), live)| {
+                    with_batch(batch_constants, |batch| {
+                        // The task's and the particles' arrays as local slices of
+                        // one length each: then the checks of `pairs[k]`, `pos[i]`
+                        // and `pos[j]` cover every other array's (as captures, their
+                        // lengths were reloaded and checked again after each store).
+                        let m = pairs.len();
+                        let (hist, slots) = (&mut hist[..m], &mut slots[..m]);
+                        let n = p.pos.len();
+                        let (pos, vel, omega, radius, mass) = (
+                            &p.pos[..n],
+                            &p.vel[..n],
+                            &p.omega[..n],
+                            &p.radius[..n],
+                            &p.mass[..n],
+                        );
+                        for (c, word) in live.iter_mut().enumerate() {
+                            // A pair whose bit was clear at the last step was
+                            // apart and inactive then, and its history was left as
+                            // it was: it is inactive now, without reading it (in a
+                            // loose powder that read was the loop's largest cost).
+                            let before = if trusted { *word } else { u32::MAX };
+                            let mut written = 0u32;
+                            let chunk = c * LANES..((c + 1) * LANES).min(m);
+                            for k in chunk.clone() {
+                                let bit = 1u32 << (k - chunk.start);
+                                let q = pairs[k];
+                                let (i, j) = (q.first as usize, q.second as usize);
+                                let d = separation(periodic, pos[i], pos[j]);
+                                let (ri, rj) = (radius[i], radius[j]);
+                                let reach = ri + rj;
+                                if d.length_squared() > reach * reach
+                                    && (before & bit == 0 || !hist[k].active)
+                                {
+                                    if !sparse {
+                                        slots[k] = PairSlot::default();
+                                    }
+                                    continue;
+                                }
+                                written |= bit;
+                                if sparse {
+                                    mark(touched, i);
+                                    mark(touched, j);
+                                }
+                                let pc = match uniform {
+                                    Some(pc) => pc,
+                                    None => table.particle_particle(
+                                        p.material[i] as usize,
+                                        p.material[j] as usize,
+                                    ),
+                                };
+                                if pc.adhesive() {
+                                    let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
+                                    let cf = evaluate(&kin, pc, &mut hist[k]);
+                                    slots[k] = PairSlot {
+                                        force: cf.on_first,
+                                        moment: D::cross_vv(kin.normal, cf.tangential_on_first),
+                                        half_overlap: 0.5 * kin.overlap,
+                                    };
+                                    continue;
+                                }
+                                batch.push_pair(
+                                    k as u32,
+                                    d,
+                                    [vel[i], vel[j]],
+                                    [D::ang_to3(omega[i]), D::ang_to3(omega[j])],
+                                    [ri, rj],
+                                    [mass[i], mass[j]],
+                                    pc,
+                                    &hist[k],
+                                );
+                                if batch.is_full() {
+                                    finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
+                                }
+                            }
+                            *word = written;
                         }
-                    } else {
-                        gather_pairs::<D, false>(entries, pair_slots, pair_live, radius[k])
-                    };
-                    let (a, b) = (wall_offsets[k] as usize, wall_offsets[k + 1] as usize);
-                    for s in &wall_slots[a..b] {
-                        fs += s.force;
-                        ts += s.torque;
+                        finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
+                    })
+                });
+            let c = Instant::now();
+            pair_time += c - clock;
+
+            let pair_slots = &self.pair_slots[..];
+            let pair_live = &self.pair_live[..];
+            // In runs of particles, so that the per-particle work is a loop
+            // body (with the arrays' bases and the offset windows hoisted),
+            // not a call per particle.
+            const RUN: usize = 256;
+            force_out[particle_start..particle_end]
+                .par_chunks_mut(RUN)
+                .zip(torque_out[particle_start..particle_end].par_chunks_mut(RUN))
+                .enumerate()
+                .with_min_len(PARALLEL_MIN / RUN)
+                .for_each(|(c, (forces, torques))| {
+                    let base = particle_start + c * RUN;
+                    let len = forces.len();
+                    let radius = &radius[base..base + len];
+                    let adj_offsets = &adj_offsets[base..=base + len];
+                    let wall_offsets = &wall_offsets[base..=base + len];
+                    for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
+                        let entries =
+                            &adjacency[adj_offsets[k] as usize..adj_offsets[k + 1] as usize];
+                        let (mut fs, mut ts) = if sparse {
+                            if marked(touched, base + k) {
+                                gather_pairs::<D, true>(
+                                    entries, pair_slots, mask, pair_live, radius[k],
+                                )
+                            } else {
+                                // No pair of this particle has a slot: the
+                                // sum of nothing, as the loop would leave it.
+                                (D::V::ZERO, D::A::ZERO)
+                            }
+                        } else {
+                            gather_pairs::<D, false>(
+                                entries, pair_slots, mask, pair_live, radius[k],
+                            )
+                        };
+                        let (a, b) = (wall_offsets[k] as usize, wall_offsets[k + 1] as usize);
+                        for s in &wall_slots[a..b] {
+                            fs += s.force;
+                            ts += s.torque;
+                        }
+                        *f = fs;
+                        *tq = ts;
                     }
-                    *f = fs;
-                    *tq = ts;
-                }
-            });
+                });
+            gather_time += c.elapsed();
+            (pair_start, particle_start) = (pair_end, particle_end);
+        }
+        w.particles.force = force_out;
+        w.particles.torque = torque_out;
+        let clock = Instant::now();
         // The next step's mode, from this step's share of touching pairs.
         let live: usize = self.pair_live.iter().map(|w| w.count_ones() as usize).sum();
         self.sparse = self.forced_mode.unwrap_or(live * 8 < nl.pairs.len());
-        self.timings.gather += c3.elapsed();
+        self.timings.pair_forces += pair_time;
+        self.timings.gather += gather_time + clock.elapsed();
     }
 
     /// Stage 6: leapfrog update v(t+Δt/2) = v(t−Δt/2) + a(t)Δt,
@@ -885,6 +1044,42 @@ mod tests {
         assert_eq!(modes, [true, true], "the adaptive run used both modes");
         assert_eq!(digest(Some(true)).0, adaptive);
         assert_eq!(digest(Some(false)).0, adaptive);
+    }
+
+    /// The banded schedule with its ring of slots gives the same bits as
+    /// one pass over all pairs and then all particles: a flowing block
+    /// (rebuilt, dense then sparse) stepped in bands of 1024 pairs and in
+    /// one band.
+    #[test]
+    fn bands_and_slot_ring_change_no_bit() {
+        let cfg = BenchConfig::for_particles(Dimension::Three, 3000, true);
+        let run = |band_pairs: usize| {
+            let mut w = cfg.world::<Dim3>().unwrap();
+            let mut stepper = Stepper::new();
+            stepper.set_band_pairs(band_pairs);
+            let (mut banded, mut modes) = (0, [false; 2]);
+            for _ in 0..700 {
+                stepper.step(&mut w).unwrap();
+                let b = &stepper.bands;
+                if b.ends.len() > 1 {
+                    assert!(
+                        b.slots < w.neighbours.pairs.len(),
+                        "a ring, not a slot per pair"
+                    );
+                    assert_eq!(stepper.pair_slots.len(), b.slots);
+                    banded += 1;
+                    modes[usize::from(stepper.sparse)] = true;
+                }
+            }
+            (w.state_digest(), banded, modes, w.neighbours.rebuilds)
+        };
+        let (one, one_banded, _, _) = run(1 << 40);
+        let (bands, banded, modes, rebuilds) = run(TASK_PAIRS);
+        assert_eq!(one_banded, 0);
+        assert_eq!(banded, 700, "every step ran in bands");
+        assert_eq!(modes, [true, true], "in both pair modes");
+        assert!(rebuilds > 1, "across rebuilds: {rebuilds}");
+        assert_eq!(bands, one);
     }
 
     /// Passing over the pairs that were apart and inactive at the last
