@@ -22,27 +22,38 @@ impl PeriodicAxis {
     }
 
     /// Wrap a position into [min, max).
+    ///
+    /// Both this and [`minimum_image`](Self::minimum_image) visit every
+    /// component and change the one on the axis: with the axis as a run-time
+    /// index into the vector, the vector had to live in memory, and the hot
+    /// pair loop stored every separation to the stack even without a
+    /// periodic axis.
     #[inline]
     pub fn wrap<V: Vector>(&self, x: &mut V) {
         let l = self.length();
-        let mut c = x.get(self.axis);
-        if c < self.min || c >= self.max {
-            c -= l * ((c - self.min) / l).floor();
-            if c >= self.max {
-                c -= l;
+        let mut a = x.to_array3();
+        for (k, c) in a.iter_mut().enumerate() {
+            if k == self.axis && (*c < self.min || *c >= self.max) {
+                *c -= l * ((*c - self.min) / l).floor();
+                if *c >= self.max {
+                    *c -= l;
+                }
             }
-            x.set(self.axis, c);
         }
+        *x = V::from_array3(a);
     }
 
     /// Minimum image of a separation vector.
     #[inline]
     pub fn minimum_image<V: Vector>(&self, d: &mut V) {
         let l = self.length();
-        let c = d.get(self.axis);
-        if c.abs() > 0.5 * l {
-            d.set(self.axis, c - l * (c / l).round());
+        let mut a = d.to_array3();
+        for (k, c) in a.iter_mut().enumerate() {
+            if k == self.axis && c.abs() > 0.5 * l {
+                *c -= l * (*c / l).round();
+            }
         }
+        *d = V::from_array3(a);
     }
 }
 
@@ -80,5 +91,59 @@ mod tests {
             DVec3::new(0.0, 0.0, 1.45e-3),
         );
         assert!((d.z + 1.5e-4).abs() < 1e-15);
+    }
+
+    /// The component-visiting wrap and minimum image give bitwise what the
+    /// plain axis-indexed forms give (the textbook formulas, kept here as
+    /// the reference), on every axis, in 2-D and 3-D, for positions inside,
+    /// below and above the period, and for separations on both sides of
+    /// half a period.
+    #[test]
+    fn component_forms_match_the_indexed_formulas_bitwise() {
+        use crate::dem::dim::Vector;
+        use glam::DVec2;
+        use rand::{Rng, SeedableRng};
+        fn check<V: Vector>(p: &PeriodicAxis, v: V) {
+            let l = p.length();
+            let (mut want, mut got) = (v, v);
+            let c = want.get(p.axis);
+            if c < p.min || c >= p.max {
+                let mut c = c - l * ((c - p.min) / l).floor();
+                if c >= p.max {
+                    c -= l;
+                }
+                want.set(p.axis, c);
+            }
+            p.wrap(&mut got);
+            assert_eq!(
+                want.to_array3().map(f64::to_bits),
+                got.to_array3().map(f64::to_bits)
+            );
+            let (mut want, mut got) = (v, v);
+            let c = want.get(p.axis);
+            if c.abs() > 0.5 * l {
+                want.set(p.axis, c - l * (c / l).round());
+            }
+            p.minimum_image(&mut got);
+            assert_eq!(
+                want.to_array3().map(f64::to_bits),
+                got.to_array3().map(f64::to_bits)
+            );
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for axis in 0..3 {
+            let p = PeriodicAxis {
+                axis,
+                min: -0.4e-3,
+                max: 1.1e-3,
+            };
+            for _ in 0..2000 {
+                let a: [f64; 3] = std::array::from_fn(|_| rng.random_range(-4.0e-3..4.0e-3));
+                check(&p, DVec3::from_array(a));
+                if axis < 2 {
+                    check(&p, DVec2::new(a[0], a[1]));
+                }
+            }
+        }
     }
 }
