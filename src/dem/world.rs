@@ -494,7 +494,9 @@ fn marked(bits: &[AtomicU64], i: usize) -> bool {
 
 /// Force and torque on a body of radius `r` from its adjacency `entries`
 /// (pair index × 2, + 1 when the body is the pair's second), summed in
-/// their order. With `SKIP`, the pairs whose bit in `live` is clear are
+/// their order. Pair k's slot is `slots[k & mask]` (the ring of
+/// [`Bands`]; `mask` all ones for one slot per pair). With `SKIP`, the
+/// pairs whose bit in `live` is clear are
 /// passed over (see [`Stepper`]'s `sparse`). The two variants are separate
 /// loops, so that the dense one carries no test.
 #[inline(always)]
