@@ -24,7 +24,7 @@
 use crate::case::{Case, Dimension, WallShape};
 use crate::cfd::GasPhase;
 use crate::cfd::solver::StepReport;
-use crate::dem::contact::batch::{Batch, LANES};
+use crate::dem::contact::batch::{Batch, Body, LANES};
 use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::{PairConstants, PairTable};
@@ -318,13 +318,27 @@ thread_local! {
 }
 
 /// Run `f` with this thread's batch, emptied and set to the constants
-/// `pc` (see [`Batch::use_constants`]). `f` must not start parallel work
-/// (a task stolen meanwhile would find the batch taken).
-fn with_batch<R>(pc: Option<&PairConstants>, f: impl FnOnce(&mut Batch) -> R) -> R {
+/// `pc` and the bodies `body` (see [`Batch::use_constants`] and
+/// [`Batch::use_bodies`]). `f` must not start parallel work (a task
+/// stolen meanwhile would find the batch taken).
+fn with_batch<R>(
+    pc: Option<&PairConstants>,
+    body: Option<Body>,
+    f: impl FnOnce(&mut Batch) -> R,
+) -> R {
     BATCH.with_borrow_mut(|batch| {
         batch.use_constants(pc);
+        batch.use_bodies(body);
         f(batch)
     })
+}
+
+/// The radius and mass of every particle, if all have bitwise the same
+/// (a powder of one size and one material).
+fn same_body<D: Dim>(p: &Particles<D>) -> Option<Body> {
+    let (&radius, &mass) = (p.radius.first()?, p.mass.first()?);
+    let all = |a: &[f64], v: f64| a.iter().all(|x| x.to_bits() == v.to_bits());
+    (all(&p.radius, radius) && all(&p.mass, mass)).then_some(Body { radius, mass })
 }
 
 /// Pairs per parallel task of the pair stage. A task fills its batch
@@ -649,7 +663,7 @@ impl<D: Dim> Stepper<D> {
             .zip(self.wall_slots.par_chunks_mut(LANES))
             .with_min_len(PARALLEL_MIN_WALLS / LANES)
             .for_each(|((cands, hist), slots)| {
-                with_batch(None, |batch| {
+                with_batch(None, None, |batch| {
                     for (k, ((q, h), slot)) in cands
                         .iter()
                         .zip(hist.iter_mut())
@@ -731,6 +745,9 @@ impl<D: Dim> Stepper<D> {
             _ => None,
         };
         let batch_constants = uniform.filter(|pc| !pc.adhesive());
+        // One size too (a monodisperse powder): R* and m* are the same for
+        // every pair, formed once per task rather than once per contact.
+        let body = same_body(p);
         // The live words of the last step are notes on these very lists
         // only if no rebuild came in between.
         let trusted = self.live_generation == nl.generation();
@@ -768,7 +785,7 @@ impl<D: Dim> Stepper<D> {
                 )
                 .with_min_len(PARALLEL_MIN.div_ceil(TASK_PAIRS))
                 .for_each(|(((pairs, hist), slots), live)| {
-                    with_batch(batch_constants, |batch| {
+                    with_batch(batch_constants, body, |batch| {
                         // The task's and the particles' arrays as local slices of
                         // one length each: then the checks of `pairs[k]`, `pos[i]`
                         // and `pos[j]` cover every other array's (as captures, their
@@ -1125,12 +1142,16 @@ mod tests {
     /// The pair loop's batch path (kinematics formed in the kernel) gives
     /// bitwise what `pair_kinematics` + `evaluate` give, for every candidate
     /// pair of a flowing lattice (contacts loading, unloading, forming and
-    /// breaking, pairs apart), with every kernel variant the CPU has.
+    /// breaking, pairs apart), with every kernel variant the CPU has, and
+    /// with R* and m* formed per pair or set once for the one body size
+    /// (`Batch::use_bodies`).
     #[test]
     fn batched_pairs_match_evaluate_bitwise() {
         let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
         let mut w = cfg.world::<Dim3>().unwrap();
         let mut stepper = Stepper::new();
+        let body = same_body(&w.particles);
+        assert!(body.is_some(), "the bench powder is of one size");
         let mut checked = [0usize; 2];
         for step in 0..60 {
             stepper.step(&mut w).unwrap();
@@ -1139,9 +1160,10 @@ mod tests {
             }
             let (p, nl) = (&w.particles, &w.neighbours);
             let (dt, inv_dt) = (w.dt, 1.0 / w.dt);
-            for path in Path::available() {
+            for (path, body) in Path::available().flat_map(|p| [(p, None), (p, body)]) {
                 for (pairs, hist) in nl.pairs.chunks(LANES).zip(nl.pair_hist.chunks(LANES)) {
                     let mut b = Batch::default();
+                    b.use_bodies(body);
                     for (k, (q, h)) in pairs.iter().zip(hist).enumerate() {
                         let (i, j) = (q.first as usize, q.second as usize);
                         let d = separation(&w.periodic, p.pos[i], p.pos[j]);
@@ -1173,18 +1195,24 @@ mod tests {
                             got.active = true;
                             b.history(l, &mut got);
                             // Debug prints every f64 exactly (and −0 as −0).
-                            assert_eq!(format!("{got:?}"), format!("{want:?}"), "{path:?}");
+                            assert_eq!(
+                                format!("{got:?}"),
+                                format!("{want:?}"),
+                                "{path:?} {body:?}"
+                            );
                             let bits = |v: DVec3| v.to_array().map(f64::to_bits);
                             let (force, _) = b.forces::<DVec3>(l);
-                            assert_eq!(bits(force), bits(cf.on_first), "{path:?}");
+                            assert_eq!(bits(force), bits(cf.on_first), "{path:?} {body:?}");
                             let moment = Dim3::cross_vv(kin.normal, cf.tangential_on_first);
-                            assert_eq!(bits(b.moment(l)), bits(moment), "{path:?}");
+                            assert_eq!(bits(b.moment(l)), bits(moment), "{path:?} {body:?}");
                             checked[0] += 1;
                         } else {
                             let k2 = b.kinematics::<DVec3>(l);
                             assert_eq!(k2.normal, kin.normal);
                             assert_eq!(k2.d_delta_t, kin.d_delta_t);
                             assert_eq!(k2.d_overlap.to_bits(), kin.d_overlap.to_bits());
+                            assert_eq!(k2.r_star.to_bits(), kin.r_star.to_bits());
+                            assert_eq!(k2.m_star.to_bits(), kin.m_star.to_bits());
                             checked[1] += 1;
                         }
                     }

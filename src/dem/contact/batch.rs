@@ -89,6 +89,19 @@ pub struct Batch {
     /// Every pair has the constants already in the lanes (see
     /// [`Batch::use_constants`]); `push_pair` does not store them.
     uniform: bool,
+    /// Every body of the pairs is the same [`Body`]: its radius and mass,
+    /// and R* and m*, are already in the lanes (see
+    /// [`Batch::use_bodies`]); `push_pair` does not store them, nor the
+    /// kernel form R* and m*.
+    same_bodies: bool,
+}
+
+/// The radius and mass that every body of a set of pairs shares (a
+/// powder of one size and one material).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    pub radius: f64,
+    pub mass: f64,
 }
 
 /// Values one pass of the law hands to a later one (see [`law`]).
@@ -163,6 +176,7 @@ impl Default for Batch {
             },
             dt: 0.0,
             uniform: false,
+            same_bodies: false,
         }
     }
 }
@@ -225,6 +239,32 @@ impl Batch {
         self.len = 0;
     }
 
+    /// Set the batch for pairs whose bodies are all `body` (with `None`,
+    /// each pair brings its own): the radii and masses are stored in every
+    /// lane once, and R* and m* with them, formed as the kernel forms
+    /// them for two bodies (so bitwise the same); [`push_pair`](Self::push_pair)
+    /// must then be given `body`'s radius and mass. Call after
+    /// [`use_constants`](Self::use_constants) (the wall lanes of
+    /// [`push`](Self::push) overwrite R* and m*).
+    pub fn use_bodies(&mut self, body: Option<Body>) {
+        match body {
+            Some(Body { radius, mass }) => {
+                let reach = radius + radius;
+                let inv = 1.0 / (reach * (mass + mass));
+                let r_star = radius * radius * (mass + mass) * inv;
+                let m_star = mass * mass * reach * inv;
+                for side in 0..2 {
+                    self.radius[side] = [radius; LANES];
+                    self.mass[side] = [mass; LANES];
+                }
+                self.r_star = [r_star; LANES];
+                self.m_star = [m_star; LANES];
+                self.same_bodies = true;
+            }
+            None => self.same_bodies = false,
+        }
+    }
+
     #[inline(always)]
     fn set_constants(&mut self, l: usize, pc: &PairConstants) {
         self.e_star[l] = pc.e_star;
@@ -247,7 +287,9 @@ impl Batch {
         pc: &PairConstants,
         h: &ContactHistory<V>,
     ) {
-        debug_assert!(h.active && k.overlap > 0.0 && !pc.adhesive() && !self.uniform);
+        debug_assert!(
+            h.active && k.overlap > 0.0 && !pc.adhesive() && !self.uniform && !self.same_bodies
+        );
         let l = self.len;
         self.index[l] = index;
         self.aux[l] = aux;
@@ -292,10 +334,14 @@ impl Batch {
         put(&mut self.vel[1], l, vel[1]);
         put(&mut self.spin[0], l, spin[0]);
         put(&mut self.spin[1], l, spin[1]);
-        self.radius[0][l] = radius[0];
-        self.radius[1][l] = radius[1];
-        self.mass[0][l] = mass[0];
-        self.mass[1][l] = mass[1];
+        if self.same_bodies {
+            debug_assert!(radius == [self.radius[0][l]; 2] && mass == [self.mass[0][l]; 2]);
+        } else {
+            self.radius[0][l] = radius[0];
+            self.radius[1][l] = radius[1];
+            self.mass[0][l] = mass[0];
+            self.mass[1][l] = mass[1];
+        }
         if self.uniform {
             debug_assert_eq!(*pc, self.constants(l));
         } else {
@@ -594,14 +640,19 @@ fn kernel<const K: usize>(b: &mut Batch, pairs: bool) {
 #[inline(always)]
 fn passes<const K: usize, const N: usize>(b: &mut Batch, pairs: bool) {
     if pairs {
-        pair_kinematics::<K, N>(b);
+        if b.same_bodies {
+            pair_kinematics::<K, N, true>(b);
+        } else {
+            pair_kinematics::<K, N, false>(b);
+        }
     }
     law::<K, N>(b, pairs);
 }
 
-/// The pair loop's kinematics (world.rs) for every lane.
+/// The pair loop's kinematics (world.rs) for every lane; with `SAME`
+/// (see [`Batch::use_bodies`]) R* and m* are in the lanes already.
 #[inline(always)]
-fn pair_kinematics<const K: usize, const N: usize>(b: &mut Batch) {
+fn pair_kinematics<const K: usize, const N: usize, const SAME: bool>(b: &mut Batch) {
     let dt = b.dt;
     for l in 0..N {
         let d: [f64; K] = std::array::from_fn(|c| b.separation[c][l]);
@@ -623,8 +674,6 @@ fn pair_kinematics<const K: usize, const N: usize>(b: &mut Batch) {
         let vrel: [f64; K] =
             std::array::from_fn(|c| (b.vel[0][c][l] + ci[c]) - (b.vel[1][c][l] + cj[c]));
         let vn = dot(&vrel, &n);
-        let (mi, mj) = (b.mass[0][l], b.mass[1][l]);
-        let inv = 1.0 / (reach * (mi + mj));
         for c in 0..K {
             b.normal[c][l] = n[c];
             b.d_delta_t[c][l] = (vrel[c] - n[c] * vn) * dt;
@@ -632,8 +681,12 @@ fn pair_kinematics<const K: usize, const N: usize>(b: &mut Batch) {
         b.overlap[l] = overlap;
         b.aux[l] = half_overlap;
         b.d_overlap[l] = vn * dt;
-        b.r_star[l] = ri * rj * (mi + mj) * inv;
-        b.m_star[l] = mi * mj * reach * inv;
+        if !SAME {
+            let (mi, mj) = (b.mass[0][l], b.mass[1][l]);
+            let inv = 1.0 / (reach * (mi + mj));
+            b.r_star[l] = ri * rj * (mi + mj) * inv;
+            b.m_star[l] = mi * mj * reach * inv;
+        }
     }
 }
 
