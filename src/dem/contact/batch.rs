@@ -243,9 +243,9 @@ impl Batch {
     /// each pair brings its own): the radii and masses are stored in every
     /// lane once, and R* and m* with them, formed as the kernel forms
     /// them for two bodies (so bitwise the same); [`push_pair`](Self::push_pair)
-    /// must then be given `body`'s radius and mass. Call after
-    /// [`use_constants`](Self::use_constants) (the wall lanes of
-    /// [`push`](Self::push) overwrite R* and m*).
+    /// must then be given `body`'s radius and mass. Set it afresh for
+    /// every task, as [`use_constants`](Self::use_constants): the wall
+    /// lanes of [`push`](Self::push) overwrite R* and m*.
     pub fn use_bodies(&mut self, body: Option<Body>) {
         match body {
             Some(Body { radius, mass }) => {
