@@ -334,7 +334,7 @@ fn with_batch<R>(
 }
 
 /// The radius and mass of every particle, if all have bitwise the same
-/// (a powder of one size and one material).
+/// (a powder of one size and one density, whatever its materials).
 fn same_body<D: Dim>(p: &Particles<D>) -> Option<Body> {
     let (&radius, &mass) = (p.radius.first()?, p.mass.first()?);
     let all = |a: &[f64], v: f64| a.iter().all(|x| x.to_bits() == v.to_bits());
@@ -745,8 +745,9 @@ impl<D: Dim> Stepper<D> {
             _ => None,
         };
         let batch_constants = uniform.filter(|pc| !pc.adhesive());
-        // One size too (a monodisperse powder): R* and m* are the same for
-        // every pair, formed once per task rather than once per contact.
+        // One size and density (a monodisperse powder; independent of the
+        // materials): R* and m* are the same for every pair, formed once
+        // per task rather than once per contact.
         let body = same_body(p);
         // The live words of the last step are notes on these very lists
         // only if no rebuild came in between.

@@ -97,7 +97,7 @@ pub struct Batch {
 }
 
 /// The radius and mass that every body of a set of pairs shares (a
-/// powder of one size and one material).
+/// powder of one size and one density).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Body {
     pub radius: f64,
