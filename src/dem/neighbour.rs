@@ -10,9 +10,11 @@
 //! Every rebuild first puts the particle storage in cell order, so that
 //! particles near in space are near in memory, and sorts the pairs by
 //! storage index. The per-contact history is carried over by a linear merge
-//! of the old and new lists in global-id key order, and each particle's
-//! contacts are gathered in the order of the partners' ids — so the forces
-//! depend on neither the storage order nor the thread count.
+//! of the old and new lists, both keyed by storage indices after the
+//! reordering (the old list's indices mapped through it): a key names the
+//! same two particles in both, so a history follows its pair. Each
+//! particle's contacts are gathered in the order of the partners' ids — so
+//! the forces depend on neither the storage order nor the thread count.
 //! Buffers are reused between rebuilds, so a rebuild allocates only when a
 //! list outgrows its previous capacity.
 
@@ -104,20 +106,14 @@ struct Scratch<D: Dim> {
     pair_hist: Vec<ContactHistory<D::V>>,
     walls: Vec<WallPair>,
     wall_hist: Vec<ContactHistory<D::V>>,
-    /// Keys of the old lists, taken before the particles are reordered.
-    old_pair_keys: Vec<(u64, u64)>,
+    /// Each particle's storage index after this rebuild's reordering, by
+    /// its index before it (the inverse of `sorted`'s permutation).
+    new_index: Vec<u32>,
+    /// The old lists' keys in the new storage order (see
+    /// [`storage_key`]), each with its entry's index in the old list,
+    /// sorted by key.
+    old_pair_keys: Vec<(u64, u32)>,
     old_wall_keys: Vec<(u64, u32)>,
-    /// Keys of the new lists (left empty when there is no old list).
-    new_pair_keys: Vec<(u64, u64)>,
-    new_wall_keys: Vec<(u64, u32)>,
-    /// Key orders of the current pair and wall lists, as the last merge
-    /// found them (the next merge's old orders: ids do not change, so the
-    /// keys do not either), and room for each new list's order (one each,
-    /// so that a pair-sized buffer never passes to the walls).
-    pair_order: Vec<u32>,
-    wall_order: Vec<u32>,
-    new_pair_order: Vec<u32>,
-    new_wall_order: Vec<u32>,
     /// Entries already moved while permuting the particles (one bit each).
     seen: Vec<u64>,
 }
@@ -133,14 +129,9 @@ impl<D: Dim> Default for Scratch<D> {
             pair_hist: vec![],
             walls: vec![],
             wall_hist: vec![],
+            new_index: vec![],
             old_pair_keys: vec![],
             old_wall_keys: vec![],
-            new_pair_keys: vec![],
-            new_wall_keys: vec![],
-            pair_order: vec![],
-            wall_order: vec![],
-            new_pair_order: vec![],
-            new_wall_order: vec![],
             seen: vec![],
         }
     }
@@ -396,35 +387,42 @@ impl<D: Dim> NeighbourList<D> {
     ) {
         let n = p.len();
         let mut s = std::mem::take(&mut self.scratch);
-        // The bit set gets its size at every rebuild, so that a first
-        // reordering late in a run does not allocate.
+        // The bit set and the index map get their sizes at every rebuild,
+        // so that a first reordering late in a run does not allocate.
         reserve_total(&mut s.seen, n.div_ceil(64));
-        s.old_pair_keys.clear();
-        reserve_total(&mut s.old_pair_keys, self.pairs.len());
-        s.old_pair_keys.extend(self.pairs.iter().map(|q| q.key(p)));
-        s.old_wall_keys.clear();
-        reserve_total(&mut s.old_wall_keys, self.walls.len());
-        s.old_wall_keys.extend(self.walls.iter().map(|q| q.key(p)));
+        reserve_total(&mut s.new_index, n);
+        s.new_index.clear();
+        s.new_index.extend(0..n as u32);
         if n > 0 {
             let grid = Grid::new(p, periodic, self.skin);
             grid.bucket(p, &mut s);
             if s.sorted.iter().enumerate().any(|(k, &i)| k as u32 != i) {
                 let perm = std::mem::take(&mut s.sorted);
                 permute_particles(p, &perm, &mut s.seen);
+                for (k, &old) in perm.iter().enumerate() {
+                    s.new_index[old as usize] = k as u32;
+                }
                 s.sorted = perm;
             }
         }
+        let new_index = &s.new_index[..];
+        old_keys(
+            &self.pairs,
+            |q| storage_key(new_index[q.first as usize], new_index[q.second as usize]),
+            &mut s.old_pair_keys,
+        );
+        old_keys(
+            &self.walls,
+            |q| wall_key(new_index[q.particle as usize], q.wall),
+            &mut s.old_wall_keys,
+        );
         let p = &*p;
         self.build_pairs(p, periodic, &mut s);
-        keys_of(&s.pairs, |q| q.key(p), &self.pairs, &mut s.new_pair_keys);
         merge_history(
             &s.old_pair_keys,
             &self.pair_hist,
-            s.pairs.len(),
-            &s.new_pair_keys,
+            s.pairs.iter().map(|q| storage_key(q.first, q.second)),
             &mut s.pair_hist,
-            &mut s.pair_order,
-            &mut s.new_pair_order,
         );
         std::mem::swap(&mut self.pairs, &mut s.pairs);
         std::mem::swap(&mut self.pair_hist, &mut s.pair_hist);
@@ -441,15 +439,11 @@ impl<D: Dim> NeighbourList<D> {
                 }
             }
         }
-        keys_of(&s.walls, |q| q.key(p), &self.walls, &mut s.new_wall_keys);
         merge_history(
             &s.old_wall_keys,
             &self.wall_hist,
-            s.walls.len(),
-            &s.new_wall_keys,
+            s.walls.iter().map(|q| wall_key(q.particle, q.wall)),
             &mut s.wall_hist,
-            &mut s.wall_order,
-            &mut s.new_wall_order,
         );
         std::mem::swap(&mut self.walls, &mut s.walls);
         std::mem::swap(&mut self.wall_hist, &mut s.wall_hist);
@@ -593,20 +587,36 @@ impl<D: Dim> NeighbourList<D> {
             }
         }
         // Storage order (lower storage index, then higher): local in memory.
-        s.pairs.sort_unstable_by_key(|q| {
-            let (a, b) = (q.first.min(q.second), q.first.max(q.second));
-            (u64::from(a) << 32) | u64::from(b)
-        });
+        s.pairs
+            .sort_unstable_by_key(|q| storage_key(q.first, q.second));
     }
 }
 
-/// The keys of `list` into `out`, or none when there is no `old` list to
-/// merge with (a first build needs no keys).
-fn keys_of<T, K>(list: &[T], key: impl Fn(&T) -> K, old: &[T], out: &mut Vec<K>) {
+/// A pair's key in storage order: (lower storage index, higher), the
+/// order in which `build_pairs` sorts the list. A rebuild keys the old
+/// list by the particles' storage indices after its reordering, so that
+/// old and new keys name the same two particles.
+fn storage_key(a: u32, b: u32) -> u64 {
+    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
+}
+
+/// A wall pair's key: (storage index, wall), the order in which the wall
+/// list is built.
+fn wall_key(particle: u32, wall: u32) -> u64 {
+    (u64::from(particle) << 32) | u64::from(wall)
+}
+
+/// The old list's keys with their entries' indices into `out`, sorted by
+/// key. Keyed in the new storage order, a list built in the old one is
+/// sorted already when the rebuild moved no particle, and nearly so after
+/// the small reorderings of a running case.
+fn old_keys<T>(list: &[T], key: impl Fn(&T) -> u64, out: &mut Vec<(u64, u32)>) {
     out.clear();
-    if !old.is_empty() {
-        reserve_total(out, list.len());
-        out.extend(list.iter().map(key));
+    reserve_total(out, list.len());
+    out.extend(list.iter().enumerate().map(|(k, q)| (key(q), k as u32)));
+    if !out.windows(2).all(|w| w[0].0 < w[1].0) {
+        // Keys are unique, so the unstable sort's order is the only one.
+        out.par_sort_unstable_by_key(|&(key, _)| key);
     }
 }
 
@@ -619,71 +629,35 @@ pub(crate) fn reserve_total<T>(v: &mut Vec<T>, n: usize) {
     }
 }
 
-/// Give each entry of the new list the history of the same key in the old
-/// one, or a fresh history: both lists are visited in key order (through
-/// index arrays, whatever their storage order) and merged linearly. Keys
-/// are unique, so the orders are well defined. Without an old list every
-/// history is fresh and `new_keys` is not read (it may be empty); otherwise
-/// it holds the `new_len` new keys.
-///
-/// `order` comes in as the old list's key order when the previous merge
-/// left it (it is checked, and sorted afresh if it does not fit) and goes
-/// out as the new list's, so each rebuild sorts one list, not two.
-/// `scratch` is room for the new order.
-fn merge_history<K: Ord + Copy, V: Vector>(
-    old_keys: &[K],
+/// Give each entry of the new list (its keys `new_keys`, in increasing
+/// order) the history of the same key in the old list (`old_keys` from
+/// [`old_keys`]), or a fresh history: one linear merge of two sorted
+/// lists. Keys are unique, so each new entry has at most one match.
+fn merge_history<V: Vector>(
+    old_keys: &[(u64, u32)],
     old_hist: &[ContactHistory<V>],
-    new_len: usize,
-    new_keys: &[K],
+    new_keys: impl ExactSizeIterator<Item = u64>,
     new_hist: &mut Vec<ContactHistory<V>>,
-    order: &mut Vec<u32>,
-    scratch: &mut Vec<u32>,
 ) {
     new_hist.clear();
-    reserve_total(new_hist, new_len);
-    new_hist.resize(new_len, ContactHistory::default());
-    if old_keys.is_empty() {
-        order.clear();
-        return;
-    }
-    debug_assert_eq!(new_keys.len(), new_len);
-    let key_order = |keys: &[K], order: &mut Vec<u32>| {
-        order.clear();
-        reserve_total(order, keys.len());
-        order.extend(0..keys.len() as u32);
-        if !keys.windows(2).all(|w| w[0] < w[1]) {
-            order.sort_unstable_by_key(|&k| keys[k as usize]);
-        }
-    };
-    // A sequence of `len` in-range indices whose keys strictly increase
-    // is a permutation (the keys are unique), and the key order.
-    let fits = order.len() == old_keys.len()
-        && order.iter().all(|&k| (k as usize) < old_keys.len())
-        && order
-            .windows(2)
-            .all(|w| old_keys[w[0] as usize] < old_keys[w[1] as usize]);
-    if !fits {
-        key_order(old_keys, order);
-    }
-    key_order(new_keys, scratch);
-    let old_order = &*order;
+    reserve_total(new_hist, new_keys.len());
     let mut o = 0;
-    for &m in scratch.iter() {
-        let k = new_keys[m as usize];
-        while o < old_keys.len() && old_keys[old_order[o] as usize] < k {
+    new_hist.extend(new_keys.map(|k| {
+        while o < old_keys.len() && old_keys[o].0 < k {
             o += 1;
         }
-        if o < old_keys.len() && old_keys[old_order[o] as usize] == k {
-            new_hist[m as usize] = old_hist[old_order[o] as usize];
+        match old_keys.get(o) {
+            Some(&(key, m)) if key == k => old_hist[m as usize],
+            _ => ContactHistory::default(),
         }
-    }
-    std::mem::swap(order, scratch);
+    }));
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::dem::dim::Dim3;
+    use crate::geometry::wall::Shape;
     use glam::DVec3;
 
     /// A list's generation is its own: a clone, a list read back from a
@@ -703,41 +677,113 @@ mod tests {
         assert_ne!(nl.generation(), first);
     }
 
-    /// The history merge gives the same histories whatever old key order
-    /// it is handed: none, the right one, a stale one of another length,
-    /// or a wrong one of the right length (both are checked and replaced).
-    /// It hands back the new list's key order.
+    /// The merge gives each new key the history of the same old key and a
+    /// fresh one to a key that is new; old keys that are gone are passed
+    /// over.
     #[test]
-    fn merge_history_checks_the_order_it_is_given() {
-        let old_keys: Vec<(u64, u64)> = vec![(5, 9), (1, 2), (3, 4), (2, 7)];
-        let old_hist: Vec<ContactHistory<DVec3>> = (0..4)
-            .map(|k| ContactHistory {
-                active: true,
-                normal_force: k as f64 + 1.0,
-                ..Default::default()
-            })
-            .collect();
-        let new_keys: Vec<(u64, u64)> = vec![(3, 4), (9, 9), (5, 9), (1, 2)];
-        let merged = |given: Vec<u32>| {
-            let (mut hist, mut order, mut scratch) = (vec![], given, vec![]);
-            merge_history(
-                &old_keys,
-                &old_hist,
-                4,
-                &new_keys,
-                &mut hist,
-                &mut order,
-                &mut scratch,
-            );
-            let forces: Vec<f64> = hist.iter().map(|h| h.normal_force).collect();
-            (forces, order)
+    fn merge_history_matches_keys() {
+        let hist = |f: f64| ContactHistory::<DVec3> {
+            active: true,
+            normal_force: f,
+            ..Default::default()
         };
-        let want = (vec![3.0, 0.0, 1.0, 2.0], vec![3, 0, 2, 1]);
-        assert_eq!(merged(vec![]), want);
-        assert_eq!(merged(vec![1, 3, 2, 0]), want);
-        assert_eq!(merged(vec![1, 3]), want);
-        assert_eq!(merged(vec![0, 1, 2, 3]), want);
-        assert_eq!(merged(vec![1, 3, 2, 9]), want);
+        let old_hist = vec![hist(1.0), hist(2.0), hist(3.0), hist(4.0)];
+        let mut old = vec![];
+        old_keys(&[9u64, 2, 5, 7], |&k| k, &mut old);
+        assert_eq!(old, vec![(2, 1), (5, 2), (7, 3), (9, 0)]);
+        let mut new_hist = vec![];
+        merge_history(&old, &old_hist, [1u64, 5, 6, 9].into_iter(), &mut new_hist);
+        let forces: Vec<f64> = new_hist.iter().map(|h| h.normal_force).collect();
+        assert_eq!(forces, vec![0.0, 3.0, 0.0, 1.0]);
+        assert_eq!(new_hist[0], ContactHistory::default());
+    }
+
+    /// Across a rebuild that reorders the storage, every pair and wall
+    /// pair that is still a candidate keeps its own history (found by the
+    /// particles' ids), and every new candidate starts fresh.
+    #[test]
+    fn histories_follow_their_pairs_through_a_reordering() {
+        let mut p = Particles::<Dim3>::default();
+        let mut state = 99u64;
+        let mut rnd = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for id in 0..800 {
+            let x = DVec3::new(rnd() * 0.02, rnd() * 0.02, rnd() * 0.01);
+            p.push(id, x, DVec3::ZERO, DVec3::ZERO, 3e-4, 1000.0, 0);
+        }
+        let floor = Wall {
+            shape: Shape::Plane {
+                point: DVec3::ZERO,
+                normal: DVec3::Z,
+            },
+            material: 0,
+            velocity: DVec3::ZERO,
+            start_time: 0.0,
+            stop_time: f64::INFINITY,
+            remove_at: f64::INFINITY,
+        };
+        let walls = [floor];
+        let mut nl = NeighbourList::<Dim3>::new(4e-4);
+        nl.rebuild(&mut p, &walls, 0.0, &None);
+        // A history that names its pair: normal_force from the ids.
+        let pair_mark = |a: u64, b: u64| (a * 1000 + b) as f64;
+        let wall_mark = |a: u64| -(a as f64) - 1.0;
+        let mut old_pairs = std::collections::HashSet::new();
+        for (q, h) in nl.pairs.iter().zip(nl.pair_hist.iter_mut()) {
+            let (a, b) = q.key(&p);
+            *h = ContactHistory {
+                active: true,
+                normal_force: pair_mark(a, b),
+                ..Default::default()
+            };
+            old_pairs.insert((a, b));
+        }
+        let mut old_walls = std::collections::HashSet::new();
+        for (q, h) in nl.walls.iter().zip(nl.wall_hist.iter_mut()) {
+            let a = q.key(&p).0;
+            *h = ContactHistory {
+                active: true,
+                normal_force: wall_mark(a),
+                ..Default::default()
+            };
+            old_walls.insert(a);
+        }
+        // Move every particle by up to 1.5 cell widths: the cell order
+        // changes, some pairs stay, some go and some are new.
+        let ids_before = p.id.clone();
+        for x in &mut p.pos {
+            *x += DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 2.0e-3;
+        }
+        nl.rebuild(&mut p, &walls, 0.0, &None);
+        assert_ne!(p.id, ids_before, "the storage was not reordered");
+        let (mut kept, mut fresh) = (0, 0);
+        for (q, h) in nl.pairs.iter().zip(&nl.pair_hist) {
+            let (a, b) = q.key(&p);
+            if old_pairs.contains(&(a, b)) {
+                assert!(h.active && h.normal_force == pair_mark(a, b), "{a}-{b}");
+                kept += 1;
+            } else {
+                assert_eq!(*h, ContactHistory::default(), "{a}-{b}");
+                fresh += 1;
+            }
+        }
+        assert!(kept > 50 && fresh > 50, "kept {kept}, fresh {fresh}");
+        let (mut kept, mut fresh) = (0, 0);
+        for (q, h) in nl.walls.iter().zip(&nl.wall_hist) {
+            let a = q.key(&p).0;
+            if old_walls.contains(&a) {
+                assert!(h.active && h.normal_force == wall_mark(a), "{a}");
+                kept += 1;
+            } else {
+                assert_eq!(*h, ContactHistory::default(), "{a}");
+                fresh += 1;
+            }
+        }
+        assert!(kept > 5 && fresh > 5, "walls: kept {kept}, fresh {fresh}");
     }
 
     /// The in-place permutation gives `v[k] = old v[perm[k]]`, as a copy
