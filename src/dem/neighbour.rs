@@ -393,18 +393,19 @@ impl<D: Dim> NeighbourList<D> {
         reserve_total(&mut s.new_index, n);
         s.new_index.clear();
         s.new_index.extend(0..n as u32);
-        if n > 0 {
+        // The grid of this rebuild; after the reordering, its buckets are
+        // runs of consecutive storage indices (`sorted` is the identity).
+        let grid = (n > 0).then(|| {
             let grid = Grid::new(p, periodic, self.skin);
             grid.bucket(p, &mut s);
             if s.sorted.iter().enumerate().any(|(k, &i)| k as u32 != i) {
-                let perm = std::mem::take(&mut s.sorted);
-                permute_particles(p, &perm, &mut s.seen);
-                for (k, &old) in perm.iter().enumerate() {
+                permute_particles(p, &s.sorted, &mut s.seen);
+                for (k, &old) in s.sorted.iter().enumerate() {
                     s.new_index[old as usize] = k as u32;
                 }
-                s.sorted = perm;
             }
-        }
+            grid
+        });
         let new_index = &s.new_index[..];
         old_keys(
             &self.pairs,
@@ -417,7 +418,10 @@ impl<D: Dim> NeighbourList<D> {
             &mut s.old_wall_keys,
         );
         let p = &*p;
-        self.build_pairs(p, periodic, &mut s);
+        s.pairs.clear();
+        if let Some(grid) = &grid {
+            self.build_pairs(p, periodic, grid, &mut s);
+        }
         merge_history(
             &s.old_pair_keys,
             &self.pair_hist,
@@ -505,21 +509,21 @@ impl<D: Dim> NeighbourList<D> {
         self.scratch = s;
     }
 
-    fn build_pairs(&self, p: &Particles<D>, periodic: &Option<PeriodicAxis>, s: &mut Scratch<D>) {
+    /// The candidate pairs into `s.pairs`, sorted by [`storage_key`]; the
+    /// storage must be in the cell order of `grid`, with `s.cell_start`
+    /// its buckets.
+    fn build_pairs(
+        &self,
+        p: &Particles<D>,
+        periodic: &Option<PeriodicAxis>,
+        grid: &Grid,
+        s: &mut Scratch<D>,
+    ) {
         let n = p.len();
-        s.pairs.clear();
-        if n == 0 {
-            return;
-        }
-        let grid = Grid::new(p, periodic, self.skin);
-        grid.bucket(p, s);
-        // After the reordering in `rebuild` the storage is in cell order.
-        let in_cell_order = s.sorted.iter().enumerate().all(|(k, &i)| k as u32 == i);
         let dim = grid.dim;
         let nc = grid.nc;
-        let coord = |x: D::V, k: usize| grid.coord(x, k);
-        let cell_index = |c: [usize; 3]| grid.index(c);
         let periodic_k = periodic.map(|q| q.axis);
+        // The neighbouring cells along axis k (the periodic axis wraps).
         let range = |c: usize, k: usize| -> ([usize; 3], usize) {
             let m = nc[k];
             if periodic_k == Some(k) {
@@ -542,13 +546,16 @@ impl<D: Dim> NeighbourList<D> {
                 (out, len)
             }
         };
+        // Along a non-periodic x the neighbouring cells of one row are
+        // consecutive cells, hence one run of storage indices: one range
+        // per row rather than one per cell.
+        let rows_are_runs = periodic_k != Some(0);
+        let cell_start = &s.cell_start[..];
+        let (pos, radius) = (&p.pos[..n], &p.radius[..n]);
         for i in 0..n {
-            let xi = p.pos[i];
-            let ri = p.radius[i];
-            let mut c = [0usize; 3];
-            for (k, ck) in c.iter_mut().enumerate().take(dim) {
-                *ck = coord(xi, k);
-            }
+            let xi = pos[i];
+            let ri = radius[i];
+            let c = grid.coords(xi);
             let (rx, lx) = range(c[0], 0);
             let (ry, ly) = range(c[1], 1);
             let (rz, lz) = if dim == 3 {
@@ -556,39 +563,41 @@ impl<D: Dim> NeighbourList<D> {
             } else {
                 ([0, 0, 0], 1)
             };
+            let mut visit = |first: usize, last: usize| {
+                // Storage index = cell slot: only j > i can pair, so the
+                // cells before i's are passed over whole.
+                let lo = (cell_start[first] as usize).max(i + 1);
+                let hi = cell_start[last + 1] as usize;
+                for j in lo..hi {
+                    let cut = ri + radius[j] + self.skin;
+                    let d = separation(periodic, xi, pos[j]);
+                    if d.length_squared() < cut * cut {
+                        let (a, b) = if p.id[i] < p.id[j] { (i, j) } else { (j, i) };
+                        s.pairs.push(Pair {
+                            first: a as u32,
+                            second: b as u32,
+                        });
+                    }
+                }
+            };
             for &cz in &rz[..lz] {
                 for &cy in &ry[..ly] {
-                    for &cx in &rx[..lx] {
-                        let ci = cell_index([cx, cy, cz]);
-                        let (mut lo, hi) = (s.cell_start[ci], s.cell_start[ci + 1]);
-                        if in_cell_order {
-                            // Storage index = cell slot: only j > i can
-                            // pair, so a cell before i's is passed over
-                            // whole (half the cells visited).
-                            lo = lo.max(i as u32 + 1);
-                        }
-                        for idx in lo..hi {
-                            let j = s.sorted[idx as usize] as usize;
-                            if j <= i {
-                                continue;
-                            }
-                            let cut = ri + p.radius[j] + self.skin;
-                            let d = separation(periodic, xi, p.pos[j]);
-                            if d.length_squared() < cut * cut {
-                                let (a, b) = if p.id[i] < p.id[j] { (i, j) } else { (j, i) };
-                                s.pairs.push(Pair {
-                                    first: a as u32,
-                                    second: b as u32,
-                                });
-                            }
+                    if rows_are_runs {
+                        visit(
+                            grid.index([rx[0], cy, cz]),
+                            grid.index([rx[lx - 1], cy, cz]),
+                        );
+                    } else {
+                        for &cx in &rx[..lx] {
+                            let ci = grid.index([cx, cy, cz]);
+                            visit(ci, ci);
                         }
                     }
                 }
             }
         }
         // Storage order (lower storage index, then higher): local in memory.
-        s.pairs
-            .sort_unstable_by_key(|q| storage_key(q.first, q.second));
+        s.pairs.sort_unstable_by_key(|q| storage_key(q.first, q.second));
     }
 }
 
