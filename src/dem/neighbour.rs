@@ -114,7 +114,11 @@ struct Scratch<D: Dim> {
     /// sorted by key.
     old_pair_keys: Vec<(u64, u32)>,
     old_wall_keys: Vec<(u64, u32)>,
-    /// Entries already moved while permuting the particles (one bit each).
+    /// Per particle, bit w set when wall w is a candidate (at most 64
+    /// walls; more are searched serially).
+    near_walls: Vec<u64>,
+    /// Entries already moved while permuting the particles (one bit each,
+    /// for each of the two groups of arrays permuted in parallel).
     seen: Vec<u64>,
 }
 
@@ -132,6 +136,7 @@ impl<D: Dim> Default for Scratch<D> {
             new_index: vec![],
             old_pair_keys: vec![],
             old_wall_keys: vec![],
+            near_walls: vec![],
             seen: vec![],
         }
     }
@@ -245,10 +250,9 @@ impl Grid {
 /// 200,000 particles the fourteen arrays' copies would be 13 MiB of peak
 /// memory, and after the first rebuild the order barely changes, so the
 /// cycles are short.
-fn permute<T: Copy>(v: &mut [T], perm: &[u32], seen: &mut Vec<u64>) {
+fn permute<T: Copy>(v: &mut [T], perm: &[u32], seen: &mut [u64]) {
     let n = perm.len();
-    seen.clear();
-    seen.resize(n.div_ceil(64), 0);
+    seen.fill(0);
     for start in 0..n {
         if seen[start / 64] >> (start % 64) & 1 == 1 {
             continue;
@@ -268,22 +272,34 @@ fn permute<T: Copy>(v: &mut [T], perm: &[u32], seen: &mut Vec<u64>) {
     }
 }
 
-/// Store the particles in the order of `perm` (new index → old index).
+/// Store the particles in the order of `perm` (new index → old index):
+/// the arrays in two groups of about equal size, in parallel, each with
+/// its half of `seen`.
 fn permute_particles<D: Dim>(p: &mut Particles<D>, perm: &[u32], seen: &mut Vec<u64>) {
-    permute(&mut p.id, perm, seen);
-    permute(&mut p.pos, perm, seen);
-    permute(&mut p.vel, perm, seen);
-    permute(&mut p.force, perm, seen);
-    permute(&mut p.fluid_force, perm, seen);
-    permute(&mut p.omega, perm, seen);
-    permute(&mut p.torque, perm, seen);
-    permute(&mut p.radius, perm, seen);
-    permute(&mut p.mass, perm, seen);
-    permute(&mut p.inv_mass, perm, seen);
-    permute(&mut p.inv_inertia, perm, seen);
-    permute(&mut p.material, perm, seen);
-    permute(&mut p.species, perm, seen);
-    permute(&mut p.band, perm, seen);
+    let words = perm.len().div_ceil(64);
+    seen.clear();
+    seen.resize(2 * words, 0);
+    let (a, b) = seen.split_at_mut(words);
+    rayon::join(
+        || {
+            permute(&mut p.pos, perm, a);
+            permute(&mut p.vel, perm, a);
+            permute(&mut p.force, perm, a);
+            permute(&mut p.radius, perm, a);
+            permute(&mut p.material, perm, a);
+            permute(&mut p.species, perm, a);
+            permute(&mut p.band, perm, a);
+        },
+        || {
+            permute(&mut p.fluid_force, perm, b);
+            permute(&mut p.omega, perm, b);
+            permute(&mut p.torque, perm, b);
+            permute(&mut p.id, perm, b);
+            permute(&mut p.mass, perm, b);
+            permute(&mut p.inv_mass, perm, b);
+            permute(&mut p.inv_inertia, perm, b);
+        },
+    );
 }
 
 /// Verlet lists with their contact histories.
@@ -389,7 +405,7 @@ impl<D: Dim> NeighbourList<D> {
         let mut s = std::mem::take(&mut self.scratch);
         // The bit set and the index map get their sizes at every rebuild,
         // so that a first reordering late in a run does not allocate.
-        reserve_total(&mut s.seen, n.div_ceil(64));
+        reserve_total(&mut s.seen, 2 * n.div_ceil(64));
         reserve_total(&mut s.new_index, n);
         s.new_index.clear();
         s.new_index.extend(0..n as u32);
@@ -422,31 +438,24 @@ impl<D: Dim> NeighbourList<D> {
         if let Some(grid) = &grid {
             self.build_pairs(p, periodic, grid, &mut s);
         }
+        let pairs = &s.pairs;
         merge_history(
             &s.old_pair_keys,
             &self.pair_hist,
-            s.pairs.iter().map(|q| storage_key(q.first, q.second)),
+            pairs.len(),
+            |m| storage_key(pairs[m].first, pairs[m].second),
             &mut s.pair_hist,
         );
         std::mem::swap(&mut self.pairs, &mut s.pairs);
         std::mem::swap(&mut self.pair_hist, &mut s.pair_hist);
 
-        s.walls.clear();
-        for i in 0..n {
-            for (w, wall) in walls.iter().enumerate() {
-                if wall.present(t) && wall.proximity(p.pos[i], t).distance < p.radius[i] + self.skin
-                {
-                    s.walls.push(WallPair {
-                        particle: i as u32,
-                        wall: w as u32,
-                    });
-                }
-            }
-        }
+        self.build_walls(p, walls, t, &mut s);
+        let wall_pairs = &s.walls;
         merge_history(
             &s.old_wall_keys,
             &self.wall_hist,
-            s.walls.iter().map(|q| wall_key(q.particle, q.wall)),
+            wall_pairs.len(),
+            |m| wall_key(wall_pairs[m].particle, wall_pairs[m].wall),
             &mut s.wall_hist,
         );
         std::mem::swap(&mut self.walls, &mut s.walls);
@@ -479,16 +488,11 @@ impl<D: Dim> NeighbourList<D> {
         // the gather sums), so that the forces do not depend on the
         // storage order; rows are short, so this is cheap.
         let pairs = &self.pairs;
-        for i in 0..n {
-            let (a, b) = (
-                self.adj_offsets[i] as usize,
-                self.adj_offsets[i + 1] as usize,
-            );
-            self.adjacency[a..b].sort_unstable_by_key(|&e| {
-                let q = &pairs[(e >> 1) as usize];
-                p.id[if e & 1 == 1 { q.first } else { q.second } as usize]
-            });
-        }
+        let partner_id = |e: u32| {
+            let q = &pairs[(e >> 1) as usize];
+            p.id[if e & 1 == 1 { q.first } else { q.second } as usize]
+        };
+        sort_rows(&mut self.adjacency, &self.adj_offsets, 0, &partner_id);
         self.wall_offsets.clear();
         self.wall_offsets.resize(n + 1, 0);
         for q in &self.walls {
@@ -507,6 +511,54 @@ impl<D: Dim> NeighbourList<D> {
         self.rebuilds += 1;
         self.renew_generation();
         self.scratch = s;
+    }
+
+    /// The candidate wall pairs into `s.walls`, in storage order (then by
+    /// wall). The tests run in parallel, a bit per wall and particle; the
+    /// list is then read off the bits in order.
+    fn build_walls(&self, p: &Particles<D>, walls: &[Wall<D::V>], t: f64, s: &mut Scratch<D>) {
+        let n = p.len();
+        let near = |i: usize, wall: &Wall<D::V>| {
+            wall.present(t) && wall.proximity(p.pos[i], t).distance < p.radius[i] + self.skin
+        };
+        s.walls.clear();
+        if walls.len() > 64 {
+            for i in 0..n {
+                for (w, wall) in walls.iter().enumerate() {
+                    if near(i, wall) {
+                        s.walls.push(WallPair {
+                            particle: i as u32,
+                            wall: w as u32,
+                        });
+                    }
+                }
+            }
+            return;
+        }
+        s.near_walls.clear();
+        reserve_total(&mut s.near_walls, n);
+        s.near_walls.resize(n, 0);
+        s.near_walls
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(BLOCK)
+            .for_each(|(i, bits)| {
+                for (w, wall) in walls.iter().enumerate() {
+                    *bits |= u64::from(near(i, wall)) << w;
+                }
+            });
+        let count: usize = s.near_walls.iter().map(|b| b.count_ones() as usize).sum();
+        reserve_total(&mut s.walls, count);
+        for (i, &bits) in s.near_walls.iter().enumerate() {
+            let mut bits = bits;
+            while bits != 0 {
+                s.walls.push(WallPair {
+                    particle: i as u32,
+                    wall: bits.trailing_zeros(),
+                });
+                bits &= bits - 1;
+            }
+        }
     }
 
     /// The candidate pairs into `s.pairs`, sorted by [`storage_key`]; the
@@ -597,8 +649,30 @@ impl<D: Dim> NeighbourList<D> {
             }
         }
         // Storage order (lower storage index, then higher): local in memory.
-        s.pairs.sort_unstable_by_key(|q| storage_key(q.first, q.second));
+        s.pairs
+            .sort_unstable_by_key(|q| storage_key(q.first, q.second));
     }
+}
+
+/// Sort each CSR row of `rows` (row r is `rows[offsets[r] − base ..
+/// offsets[r + 1] − base]`) by `key`, halves of the rows in parallel. The
+/// keys in a row are unique, so each row has one sorted order.
+fn sort_rows(rows: &mut [u32], offsets: &[u32], base: usize, key: &(impl Fn(u32) -> u64 + Sync)) {
+    let n = offsets.len() - 1;
+    if n <= BLOCK {
+        for r in 0..n {
+            let (a, b) = (offsets[r] as usize - base, offsets[r + 1] as usize - base);
+            rows[a..b].sort_unstable_by_key(|&e| key(e));
+        }
+        return;
+    }
+    let mid = n / 2;
+    let split = offsets[mid] as usize - base;
+    let (low, high) = rows.split_at_mut(split);
+    rayon::join(
+        || sort_rows(low, &offsets[..=mid], base, key),
+        || sort_rows(high, &offsets[mid..], base + split, key),
+    );
 }
 
 /// A pair's key in storage order: (lower storage index, higher), the
@@ -619,11 +693,20 @@ fn wall_key(particle: u32, wall: u32) -> u64 {
 /// key. Keyed in the new storage order, a list built in the old one is
 /// sorted already when the rebuild moved no particle, and nearly so after
 /// the small reorderings of a running case.
-fn old_keys<T>(list: &[T], key: impl Fn(&T) -> u64, out: &mut Vec<(u64, u32)>) {
+fn old_keys<T: Sync>(list: &[T], key: impl Fn(&T) -> u64 + Sync, out: &mut Vec<(u64, u32)>) {
     out.clear();
     reserve_total(out, list.len());
-    out.extend(list.iter().enumerate().map(|(k, q)| (key(q), k as u32)));
-    if !out.windows(2).all(|w| w[0].0 < w[1].0) {
+    out.spare_capacity_mut()[..list.len()]
+        .par_iter_mut()
+        .zip(list.par_iter())
+        .enumerate()
+        .with_min_len(BLOCK)
+        .for_each(|(k, (o, q))| {
+            o.write((key(q), k as u32));
+        });
+    // SAFETY: every one of the first `list.len()` entries was written.
+    unsafe { out.set_len(list.len()) };
+    if !out.par_windows(2).all(|w| w[0].0 < w[1].0) {
         // Keys are unique, so the unstable sort's order is the only one.
         out.par_sort_unstable_by_key(|&(key, _)| key);
     }
@@ -638,28 +721,48 @@ pub(crate) fn reserve_total<T>(v: &mut Vec<T>, n: usize) {
     }
 }
 
-/// Give each entry of the new list (its keys `new_keys`, in increasing
-/// order) the history of the same key in the old list (`old_keys` from
-/// [`old_keys`]), or a fresh history: one linear merge of two sorted
-/// lists. Keys are unique, so each new entry has at most one match.
+/// Entries of a list per parallel task in the rebuild's passes over it.
+const BLOCK: usize = 4096;
+
+/// Give each entry of the new list (`new_len` entries, entry m's key
+/// `new_key(m)`, increasing with m) the history of the same key in the
+/// old list (`old_keys` from [`old_keys`]), or a fresh history. Keys are
+/// unique, so each new entry has at most one match. In blocks of the new
+/// list, each merged linearly from the first old key not below its own
+/// first key: every entry is what one merge of the two lists gives it,
+/// whatever the threads.
 fn merge_history<V: Vector>(
     old_keys: &[(u64, u32)],
     old_hist: &[ContactHistory<V>],
-    new_keys: impl ExactSizeIterator<Item = u64>,
+    new_len: usize,
+    new_key: impl Fn(usize) -> u64 + Sync,
     new_hist: &mut Vec<ContactHistory<V>>,
 ) {
     new_hist.clear();
-    reserve_total(new_hist, new_keys.len());
-    let mut o = 0;
-    new_hist.extend(new_keys.map(|k| {
-        while o < old_keys.len() && old_keys[o].0 < k {
-            o += 1;
-        }
-        match old_keys.get(o) {
-            Some(&(key, m)) if key == k => old_hist[m as usize],
-            _ => ContactHistory::default(),
-        }
-    }));
+    reserve_total(new_hist, new_len);
+    // Each entry is written once, straight into the spare capacity (a
+    // list filled with defaults first was written twice: 13 MiB more
+    // traffic per rebuild at 50,000 particles).
+    new_hist.spare_capacity_mut()[..new_len]
+        .par_chunks_mut(BLOCK)
+        .enumerate()
+        .for_each(|(b, block)| {
+            let first = b * BLOCK;
+            let mut o = old_keys.partition_point(|&(key, _)| key < new_key(first));
+            for (m, h) in block.iter_mut().enumerate() {
+                let k = new_key(first + m);
+                while o < old_keys.len() && old_keys[o].0 < k {
+                    o += 1;
+                }
+                h.write(match old_keys.get(o) {
+                    Some(&(key, i)) if key == k => old_hist[i as usize],
+                    _ => ContactHistory::default(),
+                });
+            }
+        });
+    // SAFETY: the blocks cover entries 0..new_len of the spare capacity,
+    // and every entry of every block was written above.
+    unsafe { new_hist.set_len(new_len) };
 }
 
 #[cfg(test)]
@@ -701,7 +804,8 @@ mod tests {
         old_keys(&[9u64, 2, 5, 7], |&k| k, &mut old);
         assert_eq!(old, vec![(2, 1), (5, 2), (7, 3), (9, 0)]);
         let mut new_hist = vec![];
-        merge_history(&old, &old_hist, [1u64, 5, 6, 9].into_iter(), &mut new_hist);
+        let new = [1u64, 5, 6, 9];
+        merge_history(&old, &old_hist, 4, |m| new[m], &mut new_hist);
         let forces: Vec<f64> = new_hist.iter().map(|h| h.normal_force).collect();
         assert_eq!(forces, vec![0.0, 3.0, 0.0, 1.0]);
         assert_eq!(new_hist[0], ContactHistory::default());
@@ -813,7 +917,7 @@ mod tests {
         }
         let old: Vec<u64> = (0..n as u64).map(|k| k * 31 + 5).collect();
         let want: Vec<u64> = perm.iter().map(|&k| old[k as usize]).collect();
-        let mut seen = vec![];
+        let mut seen = vec![0; n.div_ceil(64)];
         for _ in 0..2 {
             let mut v = old.clone();
             permute(&mut v, &perm, &mut seen);
