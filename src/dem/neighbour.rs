@@ -15,8 +15,10 @@
 //! same two particles in both, so a history follows its pair. Each
 //! particle's contacts are gathered in the order of the partners' ids — so
 //! the forces depend on neither the storage order nor the thread count.
-//! Buffers are reused between rebuilds, so a rebuild allocates only when a
-//! list outgrows its previous capacity.
+//! The rebuild's passes run in parallel, each writing outputs whose places
+//! are known before it starts (see `build_pairs`), so the lists are the
+//! same for any thread count. Buffers are reused between rebuilds, so a
+//! rebuild allocates only when a list outgrows its previous capacity.
 
 use crate::dem::contact::ContactHistory;
 use crate::dem::dim::{Dim, Vector};
@@ -114,6 +116,12 @@ struct Scratch<D: Dim> {
     /// sorted by key.
     old_pair_keys: Vec<(u64, u32)>,
     old_wall_keys: Vec<(u64, u32)>,
+    /// Per particle i, bit c set when its candidate c (see
+    /// [`NeighbourList::build_pairs`]) is near, and when its id is below
+    /// i's.
+    near_bits: Vec<(u64, u64)>,
+    /// CSR offsets of the particles' pairs in the new list.
+    pair_offsets: Vec<u32>,
     /// Per particle, bit w set when wall w is a candidate (at most 64
     /// walls; more are searched serially).
     near_walls: Vec<u64>,
@@ -136,6 +144,8 @@ impl<D: Dim> Default for Scratch<D> {
             new_index: vec![],
             old_pair_keys: vec![],
             old_wall_keys: vec![],
+            near_bits: vec![],
+            pair_offsets: vec![],
             near_walls: vec![],
             seen: vec![],
         }
@@ -201,8 +211,11 @@ impl Grid {
         self.nc[0] * self.nc[1] * self.nc[2]
     }
 
+    /// The cell coordinate along axis k. The conversion truncates, which
+    /// for the non-negative values it is given is the floor (and a call to
+    /// `floor` is a library call on the baseline target).
     fn coord<V: Vector>(&self, x: V, k: usize) -> usize {
-        (((x.get(k) - self.lo[k]) / self.cs[k]).floor().max(0.0) as usize).min(self.nc[k] - 1)
+        (((x.get(k) - self.lo[k]) / self.cs[k]).max(0.0) as usize).min(self.nc[k] - 1)
     }
 
     fn coords<V: Vector>(&self, x: V) -> [usize; 3] {
@@ -492,7 +505,10 @@ impl<D: Dim> NeighbourList<D> {
             let q = &pairs[(e >> 1) as usize];
             p.id[if e & 1 == 1 { q.first } else { q.second } as usize]
         };
-        sort_rows(&mut self.adjacency, &self.adj_offsets, 0, &partner_id);
+        // The keys in a row are unique, so each row has one sorted order.
+        par_rows(&mut self.adjacency, &self.adj_offsets, 0, 0, &|_, row| {
+            row.sort_unstable_by_key(|&e| partner_id(e))
+        });
         self.wall_offsets.clear();
         self.wall_offsets.resize(n + 1, 0);
         for q in &self.walls {
@@ -564,6 +580,15 @@ impl<D: Dim> NeighbourList<D> {
     /// The candidate pairs into `s.pairs`, sorted by [`storage_key`]; the
     /// storage must be in the cell order of `grid`, with `s.cell_start`
     /// its buckets.
+    ///
+    /// In two parallel passes over the particles, so that the list is
+    /// written in place, in one piece and without a buffer per task:
+    /// the first tests particle i against its candidates j > i (the
+    /// particles of the neighbouring cells that follow it in storage) and
+    /// keeps the count and, for up to 64 candidates, a bit for each that
+    /// is near; the second writes i's pairs at the offset the counts give,
+    /// from the bits (or, past 64 candidates, testing again). The list is
+    /// the same whatever the threads.
     fn build_pairs(
         &self,
         p: &Particles<D>,
@@ -572,97 +597,195 @@ impl<D: Dim> NeighbourList<D> {
         s: &mut Scratch<D>,
     ) {
         let n = p.len();
-        let dim = grid.dim;
-        let nc = grid.nc;
-        let periodic_k = periodic.map(|q| q.axis);
-        // The neighbouring cells along axis k (the periodic axis wraps).
-        let range = |c: usize, k: usize| -> ([usize; 3], usize) {
-            let m = nc[k];
-            if periodic_k == Some(k) {
-                if m >= 3 {
-                    ([(c + m - 1) % m, c, (c + 1) % m], 3)
-                } else if m == 2 {
-                    ([0, 1, 0], 2)
-                } else {
-                    ([0, 0, 0], 1)
-                }
-            } else {
-                let mut out = [0usize; 3];
-                let mut len = 0;
-                let a = c.saturating_sub(1);
-                let b = (c + 1).min(m - 1);
-                for v in a..=b {
-                    out[len] = v;
-                    len += 1;
-                }
-                (out, len)
-            }
-        };
-        // Along a non-periodic x the neighbouring cells of one row are
-        // consecutive cells, hence one run of storage indices: one range
-        // per row rather than one per cell.
-        let rows_are_runs = periodic_k != Some(0);
         let cell_start = &s.cell_start[..];
         let (pos, radius) = (&p.pos[..n], &p.radius[..n]);
-        for i in 0..n {
-            let xi = pos[i];
-            let ri = radius[i];
-            let c = grid.coords(xi);
-            let (rx, lx) = range(c[0], 0);
-            let (ry, ly) = range(c[1], 1);
-            let (rz, lz) = if dim == 3 {
-                range(c[2], 2)
-            } else {
-                ([0, 0, 0], 1)
-            };
-            let mut visit = |first: usize, last: usize| {
-                // Storage index = cell slot: only j > i can pair, so the
-                // cells before i's are passed over whole.
-                let lo = (cell_start[first] as usize).max(i + 1);
-                let hi = cell_start[last + 1] as usize;
-                for j in lo..hi {
-                    let cut = ri + radius[j] + self.skin;
-                    let d = separation(periodic, xi, pos[j]);
-                    if d.length_squared() < cut * cut {
-                        let (a, b) = if p.id[i] < p.id[j] { (i, j) } else { (j, i) };
-                        s.pairs.push(Pair {
-                            first: a as u32,
-                            second: b as u32,
-                        });
-                    }
-                }
-            };
-            for &cz in &rz[..lz] {
-                for &cy in &ry[..ly] {
-                    if rows_are_runs {
-                        visit(
-                            grid.index([rx[0], cy, cz]),
-                            grid.index([rx[lx - 1], cy, cz]),
-                        );
-                    } else {
-                        for &cx in &rx[..lx] {
-                            let ci = grid.index([cx, cy, cz]);
-                            visit(ci, ci);
+        let near = |i: usize, j: usize| {
+            let cut = radius[i] + radius[j] + self.skin;
+            separation(periodic, pos[i], pos[j]).length_squared() < cut * cut
+        };
+        reserve_total(&mut s.near_bits, n);
+        reserve_total(&mut s.pair_offsets, n + 1);
+        s.near_bits.clear();
+        s.near_bits.resize(n, (0, 0));
+        s.pair_offsets.clear();
+        s.pair_offsets.resize(n + 1, 0);
+        let id = &p.id[..n];
+        s.near_bits
+            .par_iter_mut()
+            .zip(s.pair_offsets[1..].par_iter_mut())
+            .enumerate()
+            .with_min_len(BLOCK / 8)
+            .for_each(|(i, ((bits, swapped), count))| {
+                let mut c = 0;
+                candidate_runs(grid, periodic, cell_start, i, pos[i], |lo, hi| {
+                    for j in lo..hi {
+                        if near(i, j) {
+                            *count += 1;
+                            if c < 64 {
+                                *bits |= 1 << c;
+                                *swapped |= u64::from(id[j] < id[i]) << c;
+                            }
                         }
+                        c += 1;
                     }
-                }
-            }
+                });
+            });
+        for i in 0..n {
+            s.pair_offsets[i + 1] += s.pair_offsets[i];
         }
-        // Storage order (lower storage index, then higher): local in memory.
-        s.pairs
-            .sort_unstable_by_key(|q| storage_key(q.first, q.second));
+        let total = s.pair_offsets[n] as usize;
+        s.pairs.clear();
+        reserve_total(&mut s.pairs, total);
+        let bits = &s.near_bits[..];
+        par_rows(
+            &mut s.pairs.spare_capacity_mut()[..total],
+            &s.pair_offsets,
+            0,
+            0,
+            &|i, row| {
+                let pairs_of_i = row.len();
+                let mut out = row.iter_mut();
+                let mut put = |a: usize, b: usize| {
+                    out.next().expect("pass 1 counted this pair").write(Pair {
+                        first: a as u32,
+                        second: b as u32,
+                    });
+                };
+                // Every near candidate below 64 has its bit, so when the
+                // bits are as many as the pairs they are all of them, and
+                // they say which candidates pair and in which order (the
+                // lower id first): no particle is read again.
+                let (mut near_i, mut swapped) = bits[i];
+                if near_i.count_ones() as usize == pairs_of_i {
+                    candidate_runs(grid, periodic, cell_start, i, pos[i], |lo, hi| {
+                        // Bit c is candidate c of this run.
+                        while near_i != 0 && (near_i.trailing_zeros() as usize) < hi - lo {
+                            let c = near_i.trailing_zeros();
+                            let j = lo + c as usize;
+                            if swapped >> c & 1 == 1 {
+                                put(j, i);
+                            } else {
+                                put(i, j);
+                            }
+                            near_i &= near_i - 1;
+                        }
+                        let len = (hi - lo) as u32;
+                        near_i = near_i.checked_shr(len).unwrap_or(0);
+                        swapped = swapped.checked_shr(len).unwrap_or(0);
+                    });
+                } else {
+                    candidate_runs(grid, periodic, cell_start, i, pos[i], |lo, hi| {
+                        for j in lo..hi {
+                            if near(i, j) {
+                                if id[j] < id[i] {
+                                    put(j, i);
+                                } else {
+                                    put(i, j);
+                                }
+                            }
+                        }
+                    });
+                }
+                assert!(
+                    out.next().is_none(),
+                    "pass 2 wrote fewer pairs than pass 1 counted"
+                );
+            },
+        );
+        // SAFETY: the rows cover entries 0..total of the spare capacity,
+        // and each row's every entry was written (checked above).
+        unsafe { s.pairs.set_len(total) };
+        // Within a particle the runs, hence the partners, come in storage
+        // order, so the list is sorted already unless a periodic axis
+        // wrapped a run around.
+        let key = |q: &Pair| storage_key(q.first, q.second);
+        if !s.pairs.par_windows(2).all(|w| key(&w[0]) < key(&w[1])) {
+            s.pairs.par_sort_unstable_by_key(key);
+        }
     }
 }
 
-/// Sort each CSR row of `rows` (row r is `rows[offsets[r] − base ..
-/// offsets[r + 1] − base]`) by `key`, halves of the rows in parallel. The
-/// keys in a row are unique, so each row has one sorted order.
-fn sort_rows(rows: &mut [u32], offsets: &[u32], base: usize, key: &(impl Fn(u32) -> u64 + Sync)) {
+/// Visit `f(lo, hi)` the runs of storage indices lo..hi that hold
+/// particle i's candidate partners j > i: the particles of the 3^D cells
+/// around i's cell (at `x`), in cell order. Along a non-periodic x the
+/// three cells of one row are consecutive cells, hence one run; along a
+/// periodic x each cell is its own.
+#[inline(always)]
+fn candidate_runs<V: Vector>(
+    grid: &Grid,
+    periodic: &Option<PeriodicAxis>,
+    cell_start: &[u32],
+    i: usize,
+    x: V,
+    mut f: impl FnMut(usize, usize),
+) {
+    let nc = grid.nc;
+    let periodic_k = periodic.map(|q| q.axis);
+    // The neighbouring cells along axis k (the periodic axis wraps).
+    let range = |c: usize, k: usize| -> ([usize; 3], usize) {
+        let m = nc[k];
+        if periodic_k == Some(k) {
+            if m >= 3 {
+                ([(c + m - 1) % m, c, (c + 1) % m], 3)
+            } else if m == 2 {
+                ([0, 1, 0], 2)
+            } else {
+                ([0, 0, 0], 1)
+            }
+        } else {
+            let (a, b) = (c.saturating_sub(1), (c + 1).min(m - 1));
+            ([a, a + 1, a + 2], b - a + 1)
+        }
+    };
+    let c = grid.coords(x);
+    let (rx, lx) = range(c[0], 0);
+    let (ry, ly) = range(c[1], 1);
+    let (rz, lz) = if grid.dim == 3 {
+        range(c[2], 2)
+    } else {
+        ([0, 0, 0], 1)
+    };
+    let mut visit = |first: usize, last: usize| {
+        // Storage index = cell slot: only j > i can pair, so the cells
+        // before i's are passed over whole.
+        let lo = (cell_start[first] as usize).max(i + 1);
+        let hi = cell_start[last + 1] as usize;
+        if lo < hi {
+            f(lo, hi);
+        }
+    };
+    for &cz in &rz[..lz] {
+        for &cy in &ry[..ly] {
+            if periodic_k != Some(0) {
+                visit(
+                    grid.index([rx[0], cy, cz]),
+                    grid.index([rx[lx - 1], cy, cz]),
+                );
+            } else {
+                for &cx in &rx[..lx] {
+                    let ci = grid.index([cx, cy, cz]);
+                    visit(ci, ci);
+                }
+            }
+        }
+    }
+}
+
+/// Run `f(r, row)` for each CSR row r of `rows` (row r is `rows[offsets[r]
+/// − base .. offsets[r + 1] − base]`, its index `first + r`), halves of
+/// the rows in parallel.
+fn par_rows<T: Send>(
+    rows: &mut [T],
+    offsets: &[u32],
+    first: usize,
+    base: usize,
+    f: &(impl Fn(usize, &mut [T]) + Sync),
+) {
     let n = offsets.len() - 1;
     if n <= BLOCK {
         for r in 0..n {
             let (a, b) = (offsets[r] as usize - base, offsets[r + 1] as usize - base);
-            rows[a..b].sort_unstable_by_key(|&e| key(e));
+            f(first + r, &mut rows[a..b]);
         }
         return;
     }
@@ -670,8 +793,8 @@ fn sort_rows(rows: &mut [u32], offsets: &[u32], base: usize, key: &(impl Fn(u32)
     let split = offsets[mid] as usize - base;
     let (low, high) = rows.split_at_mut(split);
     rayon::join(
-        || sort_rows(low, &offsets[..=mid], base, key),
-        || sort_rows(high, &offsets[mid..], base + split, key),
+        || par_rows(low, &offsets[..=mid], first, base, f),
+        || par_rows(high, &offsets[mid..], first + mid, base + split, f),
     );
 }
 
@@ -772,6 +895,32 @@ mod tests {
     use crate::geometry::wall::Shape;
     use glam::DVec3;
 
+    /// Uniform numbers in [0, 1) from a fixed seed (a 64-bit LCG).
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// A fixed plane z = `z` facing up.
+    fn floor(z: f64) -> Wall<DVec3> {
+        Wall {
+            shape: Shape::Plane {
+                point: DVec3::new(0.0, 0.0, z),
+                normal: DVec3::Z,
+            },
+            material: 0,
+            velocity: DVec3::ZERO,
+            start_time: 0.0,
+            stop_time: f64::INFINITY,
+            remove_at: f64::INFINITY,
+        }
+    }
+
     /// A list's generation is its own: a clone, a list read back from a
     /// checkpoint and a rebuilt list each get a new one.
     #[test]
@@ -817,29 +966,12 @@ mod tests {
     #[test]
     fn histories_follow_their_pairs_through_a_reordering() {
         let mut p = Particles::<Dim3>::default();
-        let mut state = 99u64;
-        let mut rnd = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(99);
         for id in 0..800 {
             let x = DVec3::new(rnd() * 0.02, rnd() * 0.02, rnd() * 0.01);
             p.push(id, x, DVec3::ZERO, DVec3::ZERO, 3e-4, 1000.0, 0);
         }
-        let floor = Wall {
-            shape: Shape::Plane {
-                point: DVec3::ZERO,
-                normal: DVec3::Z,
-            },
-            material: 0,
-            velocity: DVec3::ZERO,
-            start_time: 0.0,
-            stop_time: f64::INFINITY,
-            remove_at: f64::INFINITY,
-        };
-        let walls = [floor];
+        let walls = [floor(0.0)];
         let mut nl = NeighbourList::<Dim3>::new(4e-4);
         nl.rebuild(&mut p, &walls, 0.0, &None);
         // A history that names its pair: normal_force from the ids.
@@ -926,46 +1058,103 @@ mod tests {
     }
 
     /// The linked-cell search finds exactly the pairs an O(N²) search finds,
-    /// with and without a periodic axis.
+    /// with and without a periodic axis (along z and along x, where a row
+    /// of cells is not one run), for a loose set and for a dense one of
+    /// small and large spheres in which most particles have more than 64
+    /// candidates (the second pass tests them again). The list is in
+    /// storage-key order with the lower id first, and the same on 1 and
+    /// 2 threads.
     #[test]
     fn linked_cells_match_brute_force() {
-        for periodic in [
-            None,
-            Some(PeriodicAxis {
-                axis: 2,
-                min: 0.0,
-                max: 0.01,
-            }),
+        let pool = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+        };
+        let (one, two) = (pool(1), pool(2));
+        for (count, side, r_min, r_span, min_pairs) in [
+            (600, 0.02, 2e-4, 3e-4, 50),
+            (1500, 0.004, 5e-5, 4.5e-4, 20_000),
         ] {
-            let mut p = Particles::<Dim3>::default();
-            let mut state = 12345u64;
-            let mut rnd = || {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (state >> 11) as f64 / (1u64 << 53) as f64
-            };
-            for id in 0..600 {
-                let x = DVec3::new(rnd() * 0.02, rnd() * 0.02, rnd() * 0.01);
-                let r = 2e-4 + 3e-4 * rnd();
-                p.push(id, x, DVec3::ZERO, DVec3::ZERO, r, 1000.0, 0);
+            for periodic in [None, Some(2), Some(0)].map(|axis| {
+                axis.map(|axis| PeriodicAxis {
+                    axis,
+                    min: 0.0,
+                    max: if axis == 2 { side / 2.0 } else { side },
+                })
+            }) {
+                let mut p = Particles::<Dim3>::default();
+                let mut rnd = uniform(12345);
+                for id in 0..count {
+                    let x = DVec3::new(rnd() * side, rnd() * side, rnd() * side / 2.0);
+                    let r = r_min + r_span * rnd();
+                    p.push(id, x, DVec3::ZERO, DVec3::ZERO, r, 1000.0, 0);
+                }
+                let mut nl = NeighbourList::<Dim3>::new(1e-4);
+                let mut p2 = p.clone();
+                let mut nl2 = NeighbourList::<Dim3>::new(1e-4);
+                one.install(|| nl.rebuild(&mut p, &[], 0.0, &periodic));
+                two.install(|| nl2.rebuild(&mut p2, &[], 0.0, &periodic));
+                assert_eq!(nl.pairs, nl2.pairs, "1 and 2 threads");
+                assert_eq!(p.id, p2.id);
+                let mut brute = vec![];
+                for i in 0..p.len() {
+                    for j in i + 1..p.len() {
+                        let cut = p.radius[i] + p.radius[j] + 1e-4;
+                        if separation(&periodic, p.pos[i], p.pos[j]).length_squared() < cut * cut {
+                            brute.push((p.id[i].min(p.id[j]), p.id[i].max(p.id[j])));
+                        }
+                    }
+                }
+                brute.sort_unstable();
+                let keys: Vec<u64> = nl
+                    .pairs
+                    .iter()
+                    .map(|q| storage_key(q.first, q.second))
+                    .collect();
+                assert!(keys.windows(2).all(|w| w[0] < w[1]), "storage-key order");
+                assert!(
+                    nl.pairs
+                        .iter()
+                        .all(|q| p.id[q.first as usize] < p.id[q.second as usize])
+                );
+                let mut found: Vec<_> = nl.pairs.iter().map(|q| q.key(&p)).collect();
+                found.sort_unstable();
+                assert_eq!(found, brute, "{count} particles, {periodic:?}");
+                assert!(found.len() > min_pairs, "{count}: {} pairs", found.len());
             }
+        }
+    }
+
+    /// The wall candidates are every (particle, wall) within the skin,
+    /// in storage order and then by wall, with up to 64 walls (the bits)
+    /// and with more (the serial search).
+    #[test]
+    fn wall_candidates_match_brute_force() {
+        let mut p = Particles::<Dim3>::default();
+        for id in 0..500u64 {
+            let f = id as f64;
+            let x = DVec3::new((f * 0.37).fract(), (f * 0.61).fract(), (f * 0.13).fract()) * 0.01;
+            p.push(id, x, DVec3::ZERO, DVec3::ZERO, 2e-4, 1000.0, 0);
+        }
+        for count in [6, 70] {
+            let walls: Vec<_> = (0..count).map(|k| floor(k as f64 * 1.3e-4)).collect();
             let mut nl = NeighbourList::<Dim3>::new(1e-4);
-            nl.rebuild(&mut p, &[], 0.0, &periodic);
+            nl.rebuild(&mut p, &walls, 0.0, &None);
             let mut brute = vec![];
             for i in 0..p.len() {
-                for j in i + 1..p.len() {
-                    let cut = p.radius[i] + p.radius[j] + 1e-4;
-                    if separation(&periodic, p.pos[i], p.pos[j]).length_squared() < cut * cut {
-                        brute.push((p.id[i].min(p.id[j]), p.id[i].max(p.id[j])));
+                for (w, wall) in walls.iter().enumerate() {
+                    if wall.proximity(p.pos[i], 0.0).distance < p.radius[i] + 1e-4 {
+                        brute.push(WallPair {
+                            particle: i as u32,
+                            wall: w as u32,
+                        });
                     }
                 }
             }
-            brute.sort_unstable();
-            let mut found: Vec<_> = nl.pairs.iter().map(|q| q.key(&p)).collect();
-            found.sort_unstable();
-            assert_eq!(found, brute);
-            assert!(!found.is_empty());
+            assert_eq!(nl.walls, brute, "{count} walls");
+            assert!(nl.walls.len() > 100, "{count} walls: {}", nl.walls.len());
         }
     }
 }

@@ -1,8 +1,8 @@
 //! Particle storage as struct-of-arrays (DESIGN.md example 4), f64
 //! throughout. Every particle carries its global id; storage order is an
-//! implementation detail (contact history is keyed by ids). Storage holds
-//! owned particles first; a ghost range after `owned` is reserved for
-//! domain decomposition and is empty today.
+//! implementation detail (contact histories follow their particles through
+//! every reordering). Storage holds owned particles first; a ghost range
+//! after `owned` is reserved for domain decomposition and is empty today.
 
 use crate::dem::dim::Dim;
 use serde::{Deserialize, Serialize};
