@@ -116,9 +116,9 @@ struct Scratch<D: Dim> {
     /// sorted by key.
     old_pair_keys: Vec<(u64, u32)>,
     old_wall_keys: Vec<(u64, u32)>,
-    /// Per particle i, bit c set when its candidate c (see
-    /// [`NeighbourList::build_pairs`]) is near, and when its id is below
-    /// i's.
+    /// Per particle i, two words: bit c of the first set when its
+    /// candidate c (see [`NeighbourList::build_pairs`]) is near, of the
+    /// second when that candidate's id is below i's.
     near_bits: Vec<(u64, u64)>,
     /// CSR offsets of the particles' pairs in the new list.
     pair_offsets: Vec<u32>,
@@ -243,9 +243,7 @@ impl Grid {
             s.cell_of.push(ci as u32);
             s.cell_start[ci + 1] += 1;
         }
-        for c in 0..total {
-            s.cell_start[c + 1] += s.cell_start[c];
-        }
+        running_sum(&mut s.cell_start);
         s.sorted.clear();
         s.sorted.resize(n, 0);
         s.cursor.clear();
@@ -481,9 +479,7 @@ impl<D: Dim> NeighbourList<D> {
             self.adj_offsets[q.first as usize + 1] += 1;
             self.adj_offsets[q.second as usize + 1] += 1;
         }
-        for i in 0..n {
-            self.adj_offsets[i + 1] += self.adj_offsets[i];
-        }
+        running_sum(&mut self.adj_offsets);
         self.adjacency.clear();
         reserve_total(&mut self.adjacency, self.adj_offsets[n] as usize);
         self.adjacency.resize(self.adj_offsets[n] as usize, 0);
@@ -514,9 +510,7 @@ impl<D: Dim> NeighbourList<D> {
         for q in &self.walls {
             self.wall_offsets[q.particle as usize + 1] += 1;
         }
-        for i in 0..n {
-            self.wall_offsets[i + 1] += self.wall_offsets[i];
-        }
+        running_sum(&mut self.wall_offsets);
 
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(&p.pos);
@@ -577,9 +571,9 @@ impl<D: Dim> NeighbourList<D> {
         }
     }
 
-    /// The candidate pairs into `s.pairs`, sorted by [`storage_key`]; the
-    /// storage must be in the cell order of `grid`, with `s.cell_start`
-    /// its buckets.
+    /// The candidate pairs into `s.pairs` (given empty), sorted by
+    /// [`storage_key`]; the storage must be in the cell order of `grid`,
+    /// with `s.cell_start` its buckets.
     ///
     /// In two parallel passes over the particles, so that the list is
     /// written in place, in one piece and without a buffer per task:
@@ -630,11 +624,8 @@ impl<D: Dim> NeighbourList<D> {
                     }
                 });
             });
-        for i in 0..n {
-            s.pair_offsets[i + 1] += s.pair_offsets[i];
-        }
+        running_sum(&mut s.pair_offsets);
         let total = s.pair_offsets[n] as usize;
-        s.pairs.clear();
         reserve_total(&mut s.pairs, total);
         let bits = &s.near_bits[..];
         par_rows(
@@ -796,6 +787,14 @@ fn par_rows<T: Send>(
         || par_rows(low, &offsets[..=mid], first, base, f),
         || par_rows(high, &offsets[mid..], first + mid, base + split, f),
     );
+}
+
+/// Counts in `v[1..]` into CSR offsets: each entry becomes the sum of
+/// itself and all before it (`v[0]` is 0).
+fn running_sum(v: &mut [u32]) {
+    for k in 1..v.len() {
+        v[k] += v[k - 1];
+    }
 }
 
 /// A pair's key in storage order: (lower storage index, higher), the
