@@ -10,6 +10,7 @@ pub mod cfd;
 pub mod cli;
 pub mod dem;
 pub mod geometry;
+pub mod huge_pages;
 pub mod import;
 pub mod output;
 pub mod presets;

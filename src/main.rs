@@ -1,4 +1,9 @@
 //! The `diefill` binary: a thin shell over the library (see `cli`).
+
+/// Large buffers in transparent huge pages (see `huge_pages`).
+#[global_allocator]
+static ALLOCATOR: diefill::huge_pages::HugePages = diefill::huge_pages::HugePages;
+
 fn main() {
     // Behave like other command-line tools when stdout is closed early
     // (`diefill presets | head`): end quietly instead of panicking on the
