@@ -28,7 +28,7 @@ use crate::dem::contact::batch::{Batch, Body, LANES};
 use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::{PairConstants, PairTable};
-use crate::dem::neighbour::{NeighbourList, reserve_total};
+use crate::dem::neighbour::{NeighbourList, Pair, reserve_total};
 use crate::dem::particles::Particles;
 use crate::dem::timestep::case_rayleigh_step;
 use crate::geometry::periodic::{PeriodicAxis, separation};
@@ -493,6 +493,27 @@ fn finish_pairs<D: Dim>(
     batch.len = 0;
 }
 
+/// The low `n` bits (`n` ≤ [`LANES`], at most 32).
+#[inline]
+fn lanes_of(n: usize) -> u32 {
+    debug_assert!(n <= LANES && LANES <= 32);
+    ((1u64 << n) - 1) as u32
+}
+
+/// Bit l set when pair l of `pairs` may touch: `sep` gives its separation
+/// x_j − x_i and the sum of its radii, and the pair is near unless
+/// |d|² > reach² (so a NaN separation counts as near, to be evaluated and
+/// caught). The same test as one branch per pair, bit for bit.
+#[inline(always)]
+fn near_mask<V: Vector>(pairs: &[Pair], sep: impl Fn(Pair) -> (V, f64)) -> u32 {
+    let mut far = 0;
+    for (l, &q) in pairs.iter().enumerate() {
+        let (d, reach) = sep(q);
+        far |= u32::from(d.length_squared() > reach * reach) << l;
+    }
+    !far & lanes_of(pairs.len())
+}
+
 /// Set particle `i`'s bit. Bits are only ever set within a stage, so the
 /// result does not depend on the order in which threads set them.
 #[inline]
@@ -807,18 +828,48 @@ impl<D: Dim> Stepper<D> {
                             // it was: it is inactive now, without reading it (in a
                             // loose powder that read was the loop's largest cost).
                             let before = if trusted { *word } else { u32::MAX };
-                            let mut written = 0u32;
                             let chunk = c * LANES..((c + 1) * LANES).min(m);
-                            for k in chunk.clone() {
-                                let bit = 1u32 << (k - chunk.start);
+                            let lanes = lanes_of(chunk.len());
+                            // Few pairs touch (sparse): which of the chunk's do,
+                            // in one pass without a branch (one test with its
+                            // branches per pair was most of the loop's work),
+                            // then only those and the ones written at the last
+                            // step. Most touch: each is tested as it comes.
+                            let near = if !sparse {
+                                lanes
+                            } else {
+                                match (periodic, body) {
+                                    (None, Some(b)) => near_mask(&pairs[chunk.clone()], |q| {
+                                        let d = pos[q.second as usize] - pos[q.first as usize];
+                                        (d, b.radius + b.radius)
+                                    }),
+                                    _ => near_mask(&pairs[chunk.clone()], |q| {
+                                        let (i, j) = (q.first as usize, q.second as usize);
+                                        (
+                                            separation(periodic, pos[i], pos[j]),
+                                            radius[i] + radius[j],
+                                        )
+                                    }),
+                                }
+                            };
+                            let mut todo = near | (before & lanes);
+                            let mut written = 0u32;
+                            while todo != 0 {
+                                let l = todo.trailing_zeros() as usize;
+                                todo &= todo - 1;
+                                let k = chunk.start + l;
+                                let bit = 1u32 << l;
                                 let q = pairs[k];
                                 let (i, j) = (q.first as usize, q.second as usize);
                                 let d = separation(periodic, pos[i], pos[j]);
                                 let (ri, rj) = (radius[i], radius[j]);
-                                let reach = ri + rj;
-                                if d.length_squared() > reach * reach
-                                    && (before & bit == 0 || !hist[k].active)
-                                {
+                                let far = if sparse {
+                                    near & bit == 0
+                                } else {
+                                    let reach = ri + rj;
+                                    d.length_squared() > reach * reach
+                                };
+                                if far && (before & bit == 0 || !hist[k].active) {
                                     if !sparse {
                                         slots[k] = PairSlot::default();
                                     }
@@ -1047,8 +1098,19 @@ mod tests {
     #[test]
     fn sparse_and_dense_pair_modes_agree_bitwise() {
         let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
+        // One size (the sparse mode's shortcut for one reach), and sizes
+        // varied by up to 1 % (each pair's own radii).
+        for spread in [0.0, 0.005] {
+            check_modes_agree(&cfg, spread);
+        }
+    }
+
+    fn check_modes_agree(cfg: &BenchConfig, spread: f64) {
         let digest = |mode: Option<bool>| {
             let mut w = cfg.world::<Dim3>().unwrap();
+            for (k, r) in w.particles.radius.iter_mut().enumerate() {
+                *r *= 1.0 + spread * (k % 3) as f64;
+            }
             let mut stepper = Stepper::new();
             if let Some(sparse) = mode {
                 stepper.force_mode(sparse);
