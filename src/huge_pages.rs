@@ -15,10 +15,10 @@
 //! [`HUGE_MIN`] bytes; a larger one gets an anonymous mapping of its own,
 //! starting on a 2 MiB boundary and advised `MADV_HUGEPAGE` but for its
 //! last 2 MiB, so that the kernel backs those 2 MiB stretches with huge
-//! pages as they are first touched. Other systems keep the system allocator throughout, and
-//! where huge pages are off the advice is ignored. The binary installs
-//! it; the library does not, so that a program linking the library keeps
-//! its own allocator.
+//! pages as they are first touched. Other systems keep the system
+//! allocator throughout, and where huge pages are off the advice is
+//! ignored. The binary installs it; the library does not, so that a
+//! program linking the library keeps its own allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 
@@ -26,7 +26,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 /// one huge page (smaller buffers are not what the TLB misses on).
 pub const HUGE_MIN: usize = 4 << 20;
 
-/// The size of a transparent huge page on x86-64 and aarch64 Linux.
+/// The size of a transparent huge page on Linux with 4 KiB pages (x86-64;
+/// elsewhere the advice covers fewer, larger pages or none).
 const HUGE: usize = 2 << 20;
 
 /// The system allocator, with buffers of at least [`HUGE_MIN`] bytes in
@@ -218,8 +219,8 @@ mod tests {
                 let s = std::slice::from_raw_parts_mut(p, size);
                 assert!(s.iter().all(|&b| b == 0));
                 s[size - 1] = 7;
-                // Grow (to a new mapping, or within the same huge pages),
-                // then shrink below the mapped size: the contents move along.
+                // Grow twice (each time to a fresh mapping), then shrink in
+                // place below the mapped size: the contents move along.
                 let grown = HugePages.realloc(p, layout, 2 * size);
                 assert_eq!(*grown.add(size - 1), 7);
                 let same = HugePages.realloc(grown, layout_of(2 * size), 2 * size + 1);
