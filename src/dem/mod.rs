@@ -5,6 +5,7 @@ pub mod contact;
 pub mod dim;
 pub mod material;
 pub mod neighbour;
+pub mod pair_history;
 pub mod particles;
 pub mod timestep;
 pub mod world;

@@ -9,10 +9,12 @@
 //!
 //! Every rebuild first puts the particle storage in cell order, so that
 //! particles near in space are near in memory, and sorts the pairs by
-//! storage index. The per-contact history is carried over by a linear merge
-//! of the old and new lists, both keyed by storage indices after the
-//! reordering (the old list's indices mapped through it): a key names the
-//! same two particles in both, so a history follows its pair. Each
+//! storage index. The contact histories are carried over by key: both
+//! lists are keyed by storage indices after the reordering (the old list's
+//! indices mapped through it), so a key names the same two particles in
+//! both and a history follows its pair (for the pairs, each old record's
+//! key is looked up in the new list, see [`PairHistories::carry_into`];
+//! for the walls, the two lists are merged). Each
 //! particle's contacts are gathered in the order of the partners' ids — so
 //! the forces depend on neither the storage order nor the thread count.
 //! The rebuild's passes run in parallel, each writing outputs whose places
@@ -22,6 +24,7 @@
 
 use crate::dem::contact::ContactHistory;
 use crate::dem::dim::{Dim, Vector};
+use crate::dem::pair_history::PairHistories;
 use crate::dem::particles::Particles;
 use crate::geometry::periodic::{PeriodicAxis, separation};
 use crate::geometry::wall::Wall;
@@ -64,10 +67,9 @@ pub type AdjEntry = u32;
 
 /// Which version of the lists a [`NeighbourList`] holds: a number no other
 /// list in the process has had, renewed at every rebuild, and fresh for a
-/// clone or a list read from a checkpoint. The pair stage keeps per-pair
-/// notes from one step to the next (which pairs it passed over); they are
-/// valid only for the lists they were taken from, and this stamp says
-/// whether those are still the lists at hand.
+/// clone or a list read from a checkpoint. The stepper plans its pair
+/// stage for the lists at hand (see `Bands` in [`crate::dem::world`]);
+/// this stamp says whether they are still the lists it planned for.
 #[derive(Debug)]
 pub struct Generation(u64);
 
@@ -105,17 +107,18 @@ struct Scratch<D: Dim> {
     cursor: Vec<u32>,
     sorted: Vec<u32>,
     pairs: Vec<Pair>,
-    pair_hist: Vec<ContactHistory<D::V>>,
+    pair_hist: PairHistories<D::V>,
     walls: Vec<WallPair>,
     wall_hist: Vec<ContactHistory<D::V>>,
     /// Each particle's storage index after this rebuild's reordering, by
     /// its index before it (the inverse of `sorted`'s permutation).
     new_index: Vec<u32>,
-    /// The old lists' keys in the new storage order (see
-    /// [`storage_key`]), each with its entry's index in the old list,
-    /// sorted by key.
-    old_pair_keys: Vec<(u64, u32)>,
+    /// The old wall list's keys (see [`wall_key`]) in the new storage
+    /// order, each with its entry's index in the old list, sorted by key.
     old_wall_keys: Vec<(u64, u32)>,
+    /// Scratch of [`PairHistories::carry_into`].
+    targets: Vec<u32>,
+    sources: Vec<u32>,
     /// Per particle i, two words: bit c of the first set when its
     /// candidate c (see [`NeighbourList::build_pairs`]) is near, of the
     /// second when that candidate's id is below i's.
@@ -138,12 +141,13 @@ impl<D: Dim> Default for Scratch<D> {
             cursor: vec![],
             sorted: vec![],
             pairs: vec![],
-            pair_hist: vec![],
+            pair_hist: PairHistories::default(),
             walls: vec![],
             wall_hist: vec![],
             new_index: vec![],
-            old_pair_keys: vec![],
             old_wall_keys: vec![],
+            targets: vec![],
+            sources: vec![],
             near_bits: vec![],
             pair_offsets: vec![],
             near_walls: vec![],
@@ -319,7 +323,8 @@ fn permute_particles<D: Dim>(p: &mut Particles<D>, perm: &[u32], seen: &mut Vec<
 pub struct NeighbourList<D: Dim> {
     pub skin: f64,
     pub pairs: Vec<Pair>,
-    pub pair_hist: Vec<ContactHistory<D::V>>,
+    /// The pairs' histories (packed, see [`PairHistories`]).
+    pub pair_hist: PairHistories<D::V>,
     pub walls: Vec<WallPair>,
     pub wall_hist: Vec<ContactHistory<D::V>>,
     /// CSR offsets into `adjacency`, one row per particle.
@@ -332,9 +337,9 @@ pub struct NeighbourList<D: Dim> {
     ref_wall_disp: Vec<D::V>,
     pub built: bool,
     pub rebuilds: u64,
-    /// Renewed whenever the lists or their histories change other than in
-    /// the pair stage (code that edits `pair_hist` in place must call
-    /// [`NeighbourList::renew_generation`]).
+    /// Renewed whenever the lists change (a rebuild; a clone or a list
+    /// read back gets its own): what is planned for one list, such as the
+    /// pair stage's bands, is kept only while its generation lasts.
     #[serde(skip)]
     generation: Generation,
     #[serde(skip)]
@@ -346,7 +351,7 @@ impl<D: Dim> NeighbourList<D> {
         NeighbourList {
             skin,
             pairs: vec![],
-            pair_hist: vec![],
+            pair_hist: PairHistories::default(),
             walls: vec![],
             wall_hist: vec![],
             adj_offsets: vec![],
@@ -435,11 +440,6 @@ impl<D: Dim> NeighbourList<D> {
         });
         let new_index = &s.new_index[..];
         old_keys(
-            &self.pairs,
-            |q| storage_key(new_index[q.first as usize], new_index[q.second as usize]),
-            &mut s.old_pair_keys,
-        );
-        old_keys(
             &self.walls,
             |q| wall_key(new_index[q.particle as usize], q.wall),
             &mut s.old_wall_keys,
@@ -449,13 +449,19 @@ impl<D: Dim> NeighbourList<D> {
         if let Some(grid) = &grid {
             self.build_pairs(p, periodic, grid, &mut s);
         }
-        let pairs = &s.pairs;
-        merge_history(
-            &s.old_pair_keys,
-            &self.pair_hist,
+        let (old, pairs, new_index) = (&self.pairs, &s.pairs, &s.new_index[..]);
+        self.pair_hist.carry_into(
+            |k| {
+                storage_key(
+                    new_index[old[k].first as usize],
+                    new_index[old[k].second as usize],
+                )
+            },
             pairs.len(),
             |m| storage_key(pairs[m].first, pairs[m].second),
             &mut s.pair_hist,
+            &mut s.targets,
+            &mut s.sources,
         );
         std::mem::swap(&mut self.pairs, &mut s.pairs);
         std::mem::swap(&mut self.pair_hist, &mut s.pair_hist);
@@ -977,7 +983,8 @@ mod tests {
         let pair_mark = |a: u64, b: u64| (a * 1000 + b) as f64;
         let wall_mark = |a: u64| -(a as f64) - 1.0;
         let mut old_pairs = std::collections::HashSet::new();
-        for (q, h) in nl.pairs.iter().zip(nl.pair_hist.iter_mut()) {
+        let mut hist = nl.pair_hist.to_aligned();
+        for (q, h) in nl.pairs.iter().zip(hist.iter_mut()) {
             let (a, b) = q.key(&p);
             *h = ContactHistory {
                 active: true,
@@ -986,6 +993,7 @@ mod tests {
             };
             old_pairs.insert((a, b));
         }
+        nl.pair_hist = PairHistories::from_aligned(&hist);
         let mut old_walls = std::collections::HashSet::new();
         for (q, h) in nl.walls.iter().zip(nl.wall_hist.iter_mut()) {
             let a = q.key(&p).0;
@@ -1005,7 +1013,7 @@ mod tests {
         nl.rebuild(&mut p, &walls, 0.0, &None);
         assert_ne!(p.id, ids_before, "the storage was not reordered");
         let (mut kept, mut fresh) = (0, 0);
-        for (q, h) in nl.pairs.iter().zip(&nl.pair_hist) {
+        for (q, h) in nl.pairs.iter().zip(&nl.pair_hist.to_aligned()) {
             let (a, b) = q.key(&p);
             if old_pairs.contains(&(a, b)) {
                 assert!(h.active && h.normal_force == pair_mark(a, b), "{a}-{b}");

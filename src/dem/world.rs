@@ -29,6 +29,7 @@ use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::{PairConstants, PairTable};
 use crate::dem::neighbour::{NeighbourList, Pair, reserve_total};
+use crate::dem::pair_history::{Cursor, REGION, stored};
 use crate::dem::particles::Particles;
 use crate::dem::timestep::case_rayleigh_step;
 use crate::geometry::periodic::{PeriodicAxis, separation};
@@ -341,11 +342,12 @@ fn same_body<D: Dim>(p: &Particles<D>) -> Option<Body> {
     (all(&p.radius, radius) && all(&p.mass, mass)).then_some(Body { radius, mass })
 }
 
-/// Pairs per parallel task of the pair stage. A task fills its batch
+/// Pairs per parallel task of the pair stage: one region of the
+/// histories (see [`crate::dem::pair_history`]). A task fills its batch
 /// across its chunks of [`LANES`] pairs, so that in a loose powder, with a
 /// few touching pairs per chunk, the kernel still runs on full batches
 /// (one per chunk left it mostly padding).
-const TASK_PAIRS: usize = 32 * LANES;
+const TASK_PAIRS: usize = REGION;
 
 /// Pairs per band of the pair stage (a power of two and a multiple of
 /// [`TASK_PAIRS`]).
@@ -454,25 +456,38 @@ impl Bands {
     }
 }
 
-/// Evaluate the batch of touching pairs and write each lane's history and
-/// slot back (`hist` and `slots` indexed as the lanes' `index`); empties it.
+/// A lane's task-local pair, whether its contact was active, and the
+/// place of its new record, in one `u32` of [`Batch::index`] (pair and
+/// place are below [`TASK_PAIRS`]).
+#[inline(always)]
+fn lane_index(k: usize, active: bool, place: usize) -> u32 {
+    debug_assert!(k < 1 << 15 && place < 1 << 16);
+    (place << 16 | usize::from(active) << 15 | k) as u32
+}
+
+/// Evaluate the batch of touching pairs and write each lane's record
+/// (through `cursor`) and slot (`records` and `slots` as the lanes'
+/// [`lane_index`]); empties it.
 #[inline]
 fn finish_pairs<D: Dim>(
     batch: &mut Batch,
     dt: f64,
     inv_dt: f64,
-    hist: &mut [ContactHistory<D::V>],
+    cursor: &mut Cursor,
+    records: &mut [ContactHistory<D::V>],
     slots: &mut [PairSlot<D>],
 ) {
     batch.run_pairs::<D::V>(dt, inv_dt);
     for l in 0..batch.len {
-        let k = batch.index[l] as usize;
-        let h = &mut hist[k];
+        let index = batch.index[l];
+        let (k, place) = ((index & 0x7fff) as usize, (index >> 16) as usize);
         let half_overlap = batch.aux[l];
         if batch.overlap(l) > 0.0 {
             // Touching (a contact that forms now started from a fresh
-            // history, as in `evaluate`).
+            // history, as in `evaluate`): every field is this step's.
+            let h = cursor.write(records, place);
             h.active = true;
+            h.peeled = false;
             batch.history(l, h);
             slots[k] = PairSlot {
                 force: batch.forces::<D::V>(l).0,
@@ -480,9 +495,16 @@ fn finish_pairs<D: Dim>(
                 half_overlap,
             };
         } else {
-            // Apart: the contact breaks or never formed.
+            // Apart: the contact breaks or never formed. An active
+            // history is reset and an inactive one left as it is, the
+            // default, whatever else it held, so it is not carried here.
             let kin = batch.kinematics::<D::V>(l);
-            let cf = evaluate(&kin, &batch.constants(l), h);
+            let mut h = ContactHistory {
+                active: index & 1 << 15 != 0,
+                ..Default::default()
+            };
+            let cf = evaluate(&kin, &batch.constants(l), &mut h);
+            *cursor.write(records, place) = h;
             slots[k] = PairSlot {
                 force: cf.on_first,
                 moment: D::cross_vv(kin.normal, cf.tangential_on_first),
@@ -491,6 +513,164 @@ fn finish_pairs<D: Dim>(
         }
     }
     batch.len = 0;
+}
+
+/// One task's batch, pairs, records, slots and live words.
+type TaskArgs<'a, D> = (
+    &'a mut Batch,
+    &'a [Pair],
+    &'a mut [ContactHistory<<D as Dim>::V>],
+    &'a mut [PairSlot<D>],
+    &'a mut [u32],
+);
+
+/// What every task of the pair stage reads.
+struct PairStage<'a, D: Dim> {
+    p: &'a Particles<D>,
+    table: &'a PairTable,
+    periodic: &'a Option<PeriodicAxis>,
+    /// The one set of pair constants (one particle material).
+    uniform: Option<&'a PairConstants>,
+    /// The one size and density (a monodisperse powder).
+    body: Option<Body>,
+    sparse: bool,
+    touched: &'a [AtomicU64],
+    dt: f64,
+    inv_dt: f64,
+}
+
+impl<D: Dim> PairStage<'_, D> {
+    /// One task: the pairs of one region, their records (updated in place
+    /// through a [`Cursor`]), slots and live words, in the sparse mode or
+    /// not (`SPARSE`, the stage's `sparse`, a constant so that it is not
+    /// tested per pair).
+    #[inline(always)]
+    fn task<const SPARSE: bool>(&self, args: TaskArgs<'_, D>) {
+        let (batch, pairs, records, slots, live) = args;
+        debug_assert_eq!(SPARSE, self.sparse);
+        let sparse = SPARSE;
+        let (p, periodic, body) = (self.p, self.periodic, self.body);
+        let (dt, inv_dt) = (self.dt, self.inv_dt);
+        // The task's and the particles' arrays as local slices of one
+        // length each: then the checks of `pairs[k]`, `pos[i]` and `pos[j]`
+        // cover every other array's (as captures, their lengths were
+        // reloaded and checked again after each store).
+        let m = pairs.len();
+        let (records, slots) = (&mut records[..m], &mut slots[..m]);
+        let n = p.pos.len();
+        let (pos, vel, omega, radius, mass) = (
+            &p.pos[..n],
+            &p.vel[..n],
+            &p.omega[..n],
+            &p.radius[..n],
+            &p.mass[..n],
+        );
+        let fresh = ContactHistory::<D::V>::default();
+        let old = stored(live);
+        let mut cursor = Cursor::new(m, old);
+        for (c, word) in live.iter_mut().enumerate() {
+            // A pair whose bit is clear has no record: it was apart and
+            // inactive at the last step, and it is inactive now, without
+            // reading anything (in a loose powder that read was the
+            // loop's largest cost).
+            let before = *word;
+            let chunk = c * LANES..((c + 1) * LANES).min(m);
+            let lanes = lanes_of(chunk.len());
+            // Few pairs touch (sparse): which of the chunk's do, in one
+            // pass without a branch (one test with its branches per pair
+            // was most of the loop's work), then only those and the ones
+            // with records. Most touch: each is tested as it comes.
+            let near = if !sparse {
+                lanes
+            } else {
+                match (periodic, body) {
+                    (None, Some(b)) => near_mask(&pairs[chunk.clone()], |q| {
+                        let d = pos[q.second as usize] - pos[q.first as usize];
+                        (d, b.radius + b.radius)
+                    }),
+                    _ => near_mask(&pairs[chunk.clone()], |q| {
+                        let (i, j) = (q.first as usize, q.second as usize);
+                        (separation(periodic, pos[i], pos[j]), radius[i] + radius[j])
+                    }),
+                }
+            };
+            let mut todo = near | (before & lanes);
+            let mut written = 0u32;
+            while todo != 0 {
+                let l = todo.trailing_zeros() as usize;
+                todo &= todo - 1;
+                let bit = 1u32 << l;
+                let k = chunk.start + l;
+                let q = pairs[k];
+                let (i, j) = (q.first as usize, q.second as usize);
+                let d = separation(periodic, pos[i], pos[j]);
+                let (ri, rj) = (radius[i], radius[j]);
+                let far = if sparse {
+                    near & bit == 0
+                } else {
+                    let reach = ri + rj;
+                    d.length_squared() > reach * reach
+                };
+                let h = if before & bit != 0 {
+                    &records[cursor.next_read()]
+                } else {
+                    &fresh
+                };
+                if far && !h.active {
+                    if !sparse {
+                        slots[k] = PairSlot::default();
+                    }
+                    continue;
+                }
+                written |= bit;
+                if sparse {
+                    mark(self.touched, i);
+                    mark(self.touched, j);
+                }
+                let place = cursor.next_place();
+                let pc = match self.uniform {
+                    Some(pc) => pc,
+                    None => self
+                        .table
+                        .particle_particle(p.material[i] as usize, p.material[j] as usize),
+                };
+                if pc.adhesive() {
+                    let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
+                    let mut h = *h;
+                    let cf = evaluate(&kin, pc, &mut h);
+                    // Records are written in the order of their places:
+                    // the batch's first (only with several materials,
+                    // some adhesive, is it ever not empty here).
+                    if batch.len > 0 {
+                        finish_pairs::<D>(batch, dt, inv_dt, &mut cursor, records, slots);
+                    }
+                    *cursor.write(records, place) = h;
+                    slots[k] = PairSlot {
+                        force: cf.on_first,
+                        moment: D::cross_vv(kin.normal, cf.tangential_on_first),
+                        half_overlap: 0.5 * kin.overlap,
+                    };
+                    continue;
+                }
+                batch.push_pair(
+                    lane_index(k, h.active, place),
+                    d,
+                    [vel[i], vel[j]],
+                    [D::ang_to3(omega[i]), D::ang_to3(omega[j])],
+                    [ri, rj],
+                    [mass[i], mass[j]],
+                    pc,
+                    h,
+                );
+                if batch.is_full() {
+                    finish_pairs::<D>(batch, dt, inv_dt, &mut cursor, records, slots);
+                }
+            }
+            *word = written;
+        }
+        finish_pairs::<D>(batch, dt, inv_dt, &mut cursor, records, slots);
+        debug_assert_eq!(cursor.reads(), old, "every old record was read");
+    }
 }
 
 /// The low `n` bits (`n` ≤ [`LANES`], at most 32).
@@ -564,13 +744,11 @@ fn gather_pairs<D: Dim, const SKIP: bool>(
 pub struct Stepper<D: Dim> {
     /// The slot ring (see [`Bands`]).
     pair_slots: Vec<PairSlot<D>>,
-    /// One word per chunk of [`LANES`] pairs: bit k is set when the
-    /// chunk's slot k holds this step's contribution.
-    pair_live: Vec<u32>,
     /// Few listed pairs touch (under 1 in 8 at the last step, as in a
     /// flowing or falling powder): the pair stage writes no slot for a
     /// pair that is apart, and the gather passes over the pairs whose bit
-    /// is clear, a branch that is then well predicted. Otherwise every
+    /// in [`PairHistories::live`] is clear (a pair has a record exactly
+    /// when the stage wrote its slot), a branch that is then well predicted. Otherwise every
     /// slot is written and read (in a dense bed that branch would often be
     /// mispredicted). Both give the same bits: a sum that starts at +0.0
     /// is never −0.0 (round to nearest gives −0.0 only for −0.0 + −0.0),
@@ -579,9 +757,6 @@ pub struct Stepper<D: Dim> {
     /// A mode held at every step whatever the share (set by tests, which
     /// check that the two modes give the same bits).
     forced_mode: Option<bool>,
-    /// The [`NeighbourList::generation`] that `pair_live` was written for
-    /// (0: none).
-    live_generation: u64,
     /// In the sparse mode, one bit per particle: set when any of its pairs
     /// has a slot this step. The gather reads no adjacency row of a
     /// particle whose bit is clear.
@@ -596,10 +771,8 @@ impl<D: Dim> Stepper<D> {
     pub fn new() -> Self {
         Stepper {
             pair_slots: vec![],
-            pair_live: vec![],
             sparse: false,
             forced_mode: None,
-            live_generation: 0,
             touched: vec![],
             bands: Bands::default(),
             wall_slots: vec![],
@@ -623,12 +796,6 @@ impl<D: Dim> Stepper<D> {
             size: pairs,
             ..Bands::default()
         };
-    }
-
-    /// Discard the notes kept from the last step (as after a rebuild).
-    #[cfg(test)]
-    pub(crate) fn forget_notes(&mut self) {
-        self.live_generation = 0;
     }
 
     /// Stages 1–4: contact forces at the current time into
@@ -658,9 +825,6 @@ impl<D: Dim> Stepper<D> {
         reserve_total(&mut self.pair_slots, ring);
         reserve_total(&mut self.wall_slots, nl.walls.len());
         self.pair_slots.resize(ring, PairSlot::default());
-        let chunks = nl.pairs.len().div_ceil(LANES);
-        reserve_total(&mut self.pair_live, chunks);
-        self.pair_live.resize(chunks, 0);
         self.wall_slots.resize(nl.walls.len(), WallSlot::default());
         let words = w.particles.len().div_ceil(64);
         reserve_total(&mut self.touched, words);
@@ -770,16 +934,22 @@ impl<D: Dim> Stepper<D> {
         // materials): R* and m* are the same for every pair, formed once
         // per task rather than once per contact.
         let body = same_body(p);
-        // The live words of the last step are notes on these very lists
-        // only if no rebuild came in between.
-        let trusted = self.live_generation == nl.generation();
-        self.live_generation = nl.generation();
         if sparse {
             for word in &mut self.touched {
                 *word.get_mut() = 0;
             }
         }
-        let touched = &self.touched[..];
+        let stage = PairStage {
+            p,
+            table,
+            periodic,
+            uniform,
+            body,
+            sparse,
+            touched: &self.touched[..],
+            dt,
+            inv_dt,
+        };
         let wall_slots = &self.wall_slots;
         let mask = self.bands.mask;
         let radius = &p.radius;
@@ -789,6 +959,7 @@ impl<D: Dim> Stepper<D> {
             &nl.adj_offsets[..],
             &nl.wall_offsets[..],
         );
+        let (live_all, records_all) = nl.pair_hist.parts_mut();
         let mut pair_time = Duration::ZERO;
         let mut gather_time = Duration::ZERO;
         let (mut pair_start, mut particle_start) = (0, 0);
@@ -797,130 +968,33 @@ impl<D: Dim> Stepper<D> {
             let (pair_end, particle_end) = (band.pairs as usize, band.particles as usize);
             let ring_start = pair_start & mask;
             let len = pair_end - pair_start;
+            // A band starts at a region's start, so each task is one region
+            // of the histories.
+            debug_assert!(pair_start.is_multiple_of(TASK_PAIRS));
             pairs_all[pair_start..pair_end]
                 .par_chunks(TASK_PAIRS)
-                .zip(nl.pair_hist[pair_start..pair_end].par_chunks_mut(TASK_PAIRS))
+                .zip(records_all[pair_start..pair_end].par_chunks_mut(TASK_PAIRS))
                 .zip(self.pair_slots[ring_start..ring_start + len].par_chunks_mut(TASK_PAIRS))
                 .zip(
-                    self.pair_live[pair_start / LANES..pair_end.div_ceil(LANES)]
+                    live_all[pair_start / LANES..pair_end.div_ceil(LANES)]
                         .par_chunks_mut(TASK_PAIRS / LANES),
                 )
                 .with_min_len(PARALLEL_MIN.div_ceil(TASK_PAIRS))
-                .for_each(|(((pairs, hist), slots), live)| {
+                .for_each(|(((pairs, records), slots), live)| {
                     with_batch(batch_constants, body, |batch| {
-                        // The task's and the particles' arrays as local slices of
-                        // one length each: then the checks of `pairs[k]`, `pos[i]`
-                        // and `pos[j]` cover every other array's (as captures, their
-                        // lengths were reloaded and checked again after each store).
-                        let m = pairs.len();
-                        let (hist, slots) = (&mut hist[..m], &mut slots[..m]);
-                        let n = p.pos.len();
-                        let (pos, vel, omega, radius, mass) = (
-                            &p.pos[..n],
-                            &p.vel[..n],
-                            &p.omega[..n],
-                            &p.radius[..n],
-                            &p.mass[..n],
-                        );
-                        for (c, word) in live.iter_mut().enumerate() {
-                            // A pair whose bit was clear at the last step was
-                            // apart and inactive then, and its history was left as
-                            // it was: it is inactive now, without reading it (in a
-                            // loose powder that read was the loop's largest cost).
-                            let before = if trusted { *word } else { u32::MAX };
-                            let chunk = c * LANES..((c + 1) * LANES).min(m);
-                            let lanes = lanes_of(chunk.len());
-                            // Few pairs touch (sparse): which of the chunk's do,
-                            // in one pass without a branch (one test with its
-                            // branches per pair was most of the loop's work),
-                            // then only those and the ones written at the last
-                            // step. Most touch: each is tested as it comes.
-                            let near = if !sparse {
-                                lanes
-                            } else {
-                                match (periodic, body) {
-                                    (None, Some(b)) => near_mask(&pairs[chunk.clone()], |q| {
-                                        let d = pos[q.second as usize] - pos[q.first as usize];
-                                        (d, b.radius + b.radius)
-                                    }),
-                                    _ => near_mask(&pairs[chunk.clone()], |q| {
-                                        let (i, j) = (q.first as usize, q.second as usize);
-                                        (
-                                            separation(periodic, pos[i], pos[j]),
-                                            radius[i] + radius[j],
-                                        )
-                                    }),
-                                }
-                            };
-                            let mut todo = near | (before & lanes);
-                            let mut written = 0u32;
-                            while todo != 0 {
-                                let l = todo.trailing_zeros() as usize;
-                                todo &= todo - 1;
-                                let k = chunk.start + l;
-                                let bit = 1u32 << l;
-                                let q = pairs[k];
-                                let (i, j) = (q.first as usize, q.second as usize);
-                                let d = separation(periodic, pos[i], pos[j]);
-                                let (ri, rj) = (radius[i], radius[j]);
-                                let far = if sparse {
-                                    near & bit == 0
-                                } else {
-                                    let reach = ri + rj;
-                                    d.length_squared() > reach * reach
-                                };
-                                if far && (before & bit == 0 || !hist[k].active) {
-                                    if !sparse {
-                                        slots[k] = PairSlot::default();
-                                    }
-                                    continue;
-                                }
-                                written |= bit;
-                                if sparse {
-                                    mark(touched, i);
-                                    mark(touched, j);
-                                }
-                                let pc = match uniform {
-                                    Some(pc) => pc,
-                                    None => table.particle_particle(
-                                        p.material[i] as usize,
-                                        p.material[j] as usize,
-                                    ),
-                                };
-                                if pc.adhesive() {
-                                    let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
-                                    let cf = evaluate(&kin, pc, &mut hist[k]);
-                                    slots[k] = PairSlot {
-                                        force: cf.on_first,
-                                        moment: D::cross_vv(kin.normal, cf.tangential_on_first),
-                                        half_overlap: 0.5 * kin.overlap,
-                                    };
-                                    continue;
-                                }
-                                batch.push_pair(
-                                    k as u32,
-                                    d,
-                                    [vel[i], vel[j]],
-                                    [D::ang_to3(omega[i]), D::ang_to3(omega[j])],
-                                    [ri, rj],
-                                    [mass[i], mass[j]],
-                                    pc,
-                                    &hist[k],
-                                );
-                                if batch.is_full() {
-                                    finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
-                                }
-                            }
-                            *word = written;
+                        let args = (batch, pairs, records, slots, live);
+                        if sparse {
+                            stage.task::<true>(args);
+                        } else {
+                            stage.task::<false>(args);
                         }
-                        finish_pairs::<D>(batch, dt, inv_dt, hist, slots);
                     })
                 });
             let c = Instant::now();
             pair_time += c - clock;
 
             let pair_slots = &self.pair_slots[..];
-            let pair_live = &self.pair_live[..];
+            let pair_live = &*live_all;
             // In runs of particles, so that the per-particle work is a loop
             // body (with the arrays' bases and the offset windows hoisted),
             // not a call per particle.
@@ -940,7 +1014,7 @@ impl<D: Dim> Stepper<D> {
                         let entries =
                             &adjacency[adj_offsets[k] as usize..adj_offsets[k + 1] as usize];
                         let (mut fs, mut ts) = if sparse {
-                            if marked(touched, base + k) {
+                            if marked(stage.touched, base + k) {
                                 gather_pairs::<D, true>(
                                     entries, pair_slots, mask, pair_live, radius[k],
                                 )
@@ -970,7 +1044,7 @@ impl<D: Dim> Stepper<D> {
         w.particles.torque = torque_out;
         let clock = Instant::now();
         // The next step's mode, from this step's share of touching pairs.
-        let live: usize = self.pair_live.iter().map(|w| w.count_ones() as usize).sum();
+        let live = nl.pair_hist.count();
         self.sparse = self.forced_mode.unwrap_or(live * 8 < nl.pairs.len());
         self.timings.pair_forces += pair_time;
         self.timings.gather += gather_time + clock.elapsed();
@@ -1089,6 +1163,7 @@ mod tests {
     use crate::bench::BenchConfig;
     use crate::dem::contact::batch::Path;
     use crate::dem::dim::Dim3;
+    use crate::dem::pair_history::PairHistories;
     use glam::DVec3;
 
     /// The sparse and the dense pair modes give the same bits, whatever
@@ -1164,42 +1239,37 @@ mod tests {
         assert_eq!(bands, one);
     }
 
-    /// Passing over the pairs that were apart and inactive at the last
-    /// step, without reading their histories, changes no bit: a flowing
-    /// block stepped with the notes kept, and with them discarded before
-    /// every step (so that every history is read), ends in the same state.
+    /// The packing of the histories changes no bit: a flowing block
+    /// (rebuilt, dense then sparse, in several bands) stepped as it comes,
+    /// and with its histories unpacked and packed again before every step
+    /// (which drops the records of contacts that just broke), ends in the
+    /// same state.
     #[test]
-    fn notes_on_passed_over_pairs_change_no_bit() {
-        let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
-        let run = |forget: bool| {
+    fn packing_of_the_histories_changes_no_bit() {
+        let cfg = BenchConfig::for_particles(Dimension::Three, 3000, true);
+        let run = |repack: bool| {
             let mut w = cfg.world::<Dim3>().unwrap();
             let mut stepper = Stepper::new();
-            let mut kept = 0;
-            for _ in 0..400 {
-                if forget {
-                    stepper.forget_notes();
+            stepper.set_band_pairs(TASK_PAIRS);
+            let (mut dropped, mut modes) = (0, [false; 2]);
+            for _ in 0..500 {
+                if repack {
+                    let h = &mut w.neighbours.pair_hist;
+                    let packed = PairHistories::from_aligned(&h.to_aligned());
+                    dropped += h.count() - packed.count();
+                    *h = packed;
                 }
-                kept += usize::from(stepper.live_generation == w.neighbours.generation());
-                let (rebuilds, generation) = (w.neighbours.rebuilds, w.neighbours.generation());
                 stepper.step(&mut w).unwrap();
-                let renewed = w.neighbours.generation() != generation;
-                assert_eq!(
-                    renewed,
-                    w.neighbours.rebuilds != rebuilds,
-                    "a rebuild renews"
-                );
+                modes[usize::from(stepper.sparse)] = true;
             }
-            (w.state_digest(), kept, w.neighbours.rebuilds)
+            (w.state_digest(), dropped, w.neighbours.rebuilds, modes)
         };
-        let (kept_digest, kept, rebuilds) = run(false);
-        let (forgot_digest, forgot, _) = run(true);
-        assert!(
-            rebuilds > 2,
-            "the lists were rebuilt during the run: {rebuilds}"
-        );
-        assert!(kept > 300, "the notes were used at most steps: {kept}");
-        assert_eq!(forgot, 0);
-        assert_eq!(kept_digest, forgot_digest);
+        let (plain, _, rebuilds, modes) = run(false);
+        let (repacked, dropped, _, _) = run(true);
+        assert!(rebuilds > 2, "rebuilt during the run: {rebuilds}");
+        assert_eq!(modes, [true, true], "in both pair modes");
+        assert!(dropped > 0, "records of broken contacts were dropped");
+        assert_eq!(plain, repacked);
     }
 
     /// The pair loop's batch path (kinematics formed in the kernel) gives
@@ -1224,7 +1294,8 @@ mod tests {
             let (p, nl) = (&w.particles, &w.neighbours);
             let (dt, inv_dt) = (w.dt, 1.0 / w.dt);
             for (path, body) in Path::available().flat_map(|p| [(p, None), (p, body)]) {
-                for (pairs, hist) in nl.pairs.chunks(LANES).zip(nl.pair_hist.chunks(LANES)) {
+                let aligned = nl.pair_hist.to_aligned();
+                for (pairs, hist) in nl.pairs.chunks(LANES).zip(aligned.chunks(LANES)) {
                     let mut b = Batch::default();
                     b.use_bodies(body);
                     for (k, (q, h)) in pairs.iter().zip(hist).enumerate() {

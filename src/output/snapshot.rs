@@ -383,7 +383,8 @@ impl Scene {
 
         if opts.force_network {
             let nl = &w.neighbours;
-            for (q, h) in nl.pairs.iter().zip(&nl.pair_hist) {
+            for (k, h) in nl.pair_hist.iter() {
+                let q = &nl.pairs[k];
                 if !h.active || h.normal_force == 0.0 {
                     continue;
                 }
@@ -1076,11 +1077,13 @@ mod tests {
         s.extract(&w, &sp, &SizeClasses::new(&w.particles.radius), &o, None)
             .unwrap();
         assert_eq!(s.bonds.len(), 2);
-        for (b, h) in s
-            .bonds
-            .iter()
-            .zip(w.neighbours.pair_hist.iter().filter(|h| h.active))
-        {
+        for (b, h) in s.bonds.iter().zip(
+            w.neighbours
+                .pair_hist
+                .iter()
+                .map(|(_, h)| h)
+                .filter(|h| h.active),
+        ) {
             assert_eq!(b.force, h.normal_force);
             assert!(b.force > 0.0);
             assert!((b.b[0] - b.a[0] - (d - 0.01 * r)).abs() < 1e-12);
