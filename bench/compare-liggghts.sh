@@ -29,7 +29,9 @@
 # the largest single process). The CPU share each run got (user + system
 # over wall time, from /usr/bin/time) shows how much other work on the
 # machine took: a 1-process run well below 100 % was slowed down by it.
-# A second table divides by that CPU time instead of wall time.
+# A second table divides by that CPU time instead of wall time. Two checks
+# of the machine bracket the runs: two CPU-bound processes at once, and two
+# 1-thread diefill runs at once (the memory side, which a second thread shares).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -75,6 +77,26 @@ print(n)'
     b=$(mktemp)
     python3 -c "$spin" >"$a" &
     python3 -c "$spin" >"$b" &
+    wait
+    python3 -c "print(f'{($(cat "$a") + $(cat "$b")) / $one:.2f}')"
+    rm -f "$a" "$b"
+}
+
+# Whether two memory-bound processes get the memory side twice over: the
+# particle-steps two 1-thread diefill runs of sc_flow 50k do at once,
+# relative to one alone (2.00 = no contention). A rough ceiling on a
+# 2-thread run's speed-up on this machine at the time (two copies need two
+# working sets in the shared L3 where one threaded run needs one, so it is
+# not a strict bound).
+memory_check() {
+    local steps=$((1250 / DIV)) one a b
+    local run=("$DIEFILL" bench --particles 50653 --steps "$steps" --threads 1 --flow)
+    local rate='import json, sys; print(json.load(sys.stdin)["particle_steps_per_s"])'
+    one=$("${run[@]}" 2>/dev/null | python3 -c "$rate")
+    a=$(mktemp)
+    b=$(mktemp)
+    "${run[@]}" 2>/dev/null | python3 -c "$rate" >"$a" &
+    "${run[@]}" 2>/dev/null | python3 -c "$rate" >"$b" &
     wait
     python3 -c "print(f'{($(cat "$a") + $(cat "$b")) / $one:.2f}')"
     rm -f "$a" "$b"
@@ -128,6 +150,9 @@ measure() {
     local before after n s np
     before=$(cpu_check)
     log "two-CPU check before: $before (2.00 = both CPUs free)"
+    local mem_before mem_after
+    mem_before=$(memory_check)
+    log "two-copy memory check before: $mem_before (2.00 = no contention)"
     for n in $SIDES; do
         s=$(($(settle_steps "$n") / DIV))
         for np in $PROCS; do run_pair settle "$n" "$s" "$np" --; done
@@ -147,6 +172,9 @@ measure() {
     after=$(cpu_check)
     log "two-CPU check after: $after"
     echo "$before $after" >"$OUT/cpu_check"
+    mem_after=$(memory_check)
+    log "two-copy memory check after: $mem_after"
+    echo "$mem_before $mem_after" >"$OUT/memory_check"
 }
 
 if [ -z "${BENCH_REPORT_ONLY:-}" ]; then measure; fi
@@ -207,6 +235,13 @@ print("Two-CPU check (work of two CPU-bound processes at once / one alone; 2.00 
       f"{before} before, {after} after." + (f" Step counts divided by {div}." if div != "1" else "")
       + (f" Each code's best of {len(rows[0]['l_all'])} alternating runs (every run in the last table)."
          if rows and len(rows[0]["l_all"]) > 1 else ""))
+try:
+    mb, ma = open(f"{out}/memory_check").read().split()
+    print()
+    print("Two-copy memory check (particle-steps of two 1-thread diefill sc_flow 50k runs at once / "
+          f"one alone; 2.00 = no contention; roughly the most a second thread can give): {mb} before, {ma} after.")
+except FileNotFoundError:
+    pass
 print()
 print("| benchmark | N | steps | procs/threads | LIGGGHTS M particle-steps/s | diefill M particle-steps/s "
       "| diefill / LIGGGHTS | contacts/particle at end, pp + wall (LIGGGHTS / diefill) "
