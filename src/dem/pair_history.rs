@@ -55,18 +55,21 @@ pub struct PairHistories<V: Vector> {
 /// The read and write places of one region during the pair stage, as
 /// offsets into the region's span of `len` places, `stored` of them
 /// holding records. The pass reads the old records in order and places
-/// the new ones in order from the start, and writes them in that order
-/// (the kernel's lanes a little after their places were given).
+/// the new ones in order from the start; it writes each some time after
+/// its place was given, in any order (the kernel's lanes when their batch
+/// is full, an adhesive pair's at once, ahead of them).
 ///
 /// The first write to a place not yet read (more contacts have formed
 /// than broken so far in the pass) first moves the records not yet read
 /// up by the region's slack, `len − stored`, to the region's end; the
 /// rest are read from there. They are then safe until read: each record
 /// placed is either an old one read or one of the `len − stored` pairs
-/// without, so `placed ≤ read + len − stored` throughout, and the record
-/// to be read next is at `read + len − stored`. In a dense bed, where
-/// contacts rarely form, and in a loose one, where few records follow,
-/// the move is rare or short.
+/// without, so `placed ≤ read + len − stored` throughout, and every place
+/// given lies below `read + len − stored`, where the unread records now
+/// start. The move copies only old records: a new record at a place
+/// among them would have been the first such write, and moved them
+/// before it. In a dense bed, where contacts rarely form, and in a loose
+/// one, where few records follow, the move is rare or short.
 #[derive(Debug, Clone, Copy)]
 pub struct Cursor {
     read: usize,
@@ -105,9 +108,9 @@ impl Cursor {
         self.placed - 1
     }
 
-    /// The record at `place`, to be overwritten whole (places are written
-    /// in the order they were given): the records not yet read move out
-    /// of the way first if `place` is one of them.
+    /// The record at `place` (a place given, in any order), to be
+    /// overwritten whole: the records not yet read move out of the way
+    /// first if `place` is one of them.
     #[inline(always)]
     pub fn write<'a, V: Vector>(
         &mut self,
@@ -380,21 +383,23 @@ mod tests {
 
     /// A region updated through a cursor, with pairs gaining and losing
     /// their records at random and the writes a few places behind the
-    /// reads (as the kernel's lanes are written), or right behind them:
+    /// reads (as the kernel's lanes are written), or right behind them,
+    /// in the order of their places or in any order (as an adhesive
+    /// pair's write goes ahead of the batch's):
     /// each pair reads its own old record, and the new records are packed
     /// at the start in pair order. A write that landed on a record not
     /// yet read would show as a wrong record read.
     #[test]
     fn cursor_updates_a_region_in_place() {
         let mut state = 12345u64;
-        let mut coin = |p: u64| {
+        let mut next = || {
             state = state
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            (state >> 33) % 100 < p
+            state >> 33
         };
         let mut moved = 0;
-        for (len, share_old, share_new, lag) in [
+        let cases = [
             (REGION, 50, 50, 0),
             (REGION, 50, 50, 32),
             (300, 95, 95, 7),
@@ -403,9 +408,14 @@ mod tests {
             (REGION, 100, 100, 32),
             (REGION, 0, 100, 3),
             (REGION, 30, 100, 1),
-        ] {
-            let old: Vec<bool> = (0..len).map(|_| coin(share_old)).collect();
-            let new: Vec<bool> = (0..len).map(|_| coin(share_new)).collect();
+            (REGION, 70, 100, 32),
+        ];
+        let runs = [false, true]
+            .into_iter()
+            .flat_map(|s| cases.map(|c| (s, c)));
+        for (shuffled, (len, share_old, share_new, lag)) in runs {
+            let old: Vec<bool> = (0..len).map(|_| next() % 100 < share_old).collect();
+            let new: Vec<bool> = (0..len).map(|_| next() % 100 < share_new).collect();
             let n_old = old.iter().filter(|&&b| b).count();
             let mut rec = vec![marked(-1.0); len];
             for (w, k) in (0..len).filter(|&k| old[k]).enumerate() {
@@ -423,11 +433,22 @@ mod tests {
                     pending.push_back((c.next_place(), k));
                 }
                 while pending.len() > lag {
-                    let (place, k) = pending.pop_front().unwrap();
+                    let at = if shuffled {
+                        next() as usize % pending.len()
+                    } else {
+                        0
+                    };
+                    let (place, k) = pending.remove(at).unwrap();
                     *c.write(&mut rec, place) = marked(1e6 + k as f64);
                 }
             }
-            for (place, k) in pending {
+            while !pending.is_empty() {
+                let at = if shuffled {
+                    next() as usize % pending.len()
+                } else {
+                    0
+                };
+                let (place, k) = pending.remove(at).unwrap();
                 *c.write(&mut rec, place) = marked(1e6 + k as f64);
             }
             assert_eq!(c.reads(), n_old);
@@ -437,7 +458,7 @@ mod tests {
                 .filter(|&k| new[k])
                 .map(|k| 1e6 + k as f64)
                 .collect();
-            assert_eq!(got, want, "len {len}, lag {lag}");
+            assert_eq!(got, want, "len {len}, lag {lag}, shuffled {shuffled}");
         }
         assert!(moved > 50, "records read from the tail: {moved}");
     }

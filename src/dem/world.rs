@@ -638,12 +638,9 @@ impl<D: Dim> PairStage<'_, D> {
                     let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
                     let mut h = *h;
                     let cf = evaluate(&kin, pc, &mut h);
-                    // Records are written in the order of their places:
-                    // the batch's first (only with several materials,
-                    // some adhesive, is it ever not empty here).
-                    if batch.len > 0 {
-                        finish_pairs::<D>(batch, dt, inv_dt, &mut cursor, records, slots);
-                    }
+                    // Ahead of the batch's pending records (only with
+                    // several materials, some adhesive, are there any
+                    // here), which the cursor allows.
                     *cursor.write(records, place) = h;
                     slots[k] = PairSlot {
                         force: cf.on_first,
@@ -1270,6 +1267,98 @@ mod tests {
         assert_eq!(modes, [true, true], "in both pair modes");
         assert!(dropped > 0, "records of broken contacts were dropped");
         assert_eq!(plain, repacked);
+    }
+
+    /// The pair stage's new histories are, bit for bit, what `evaluate`
+    /// gives each listed pair from its old one, in a flowing block of two
+    /// materials, one adhesive: its A–A pairs are evaluated at once and
+    /// written between the batched A–B and B–B ones of the same region,
+    /// so the packed store sees interleaved writes, contacts forming and
+    /// breaking (and JKR contacts held apart), regions whose records grow
+    /// in number, across rebuilds and in both pair modes.
+    #[test]
+    fn pair_stage_histories_match_evaluate_with_an_adhesive_material() {
+        let cfg = BenchConfig::for_particles(Dimension::Three, 3000, true);
+        let mut case = cfg.case();
+        let mut sticky = case.materials[0].clone();
+        sticky.name = "sticky".into();
+        sticky.surface_energy = 0.2;
+        case.materials.push(sticky);
+        for (k, q) in case.particles.iter_mut().enumerate() {
+            // Along the lattice's first axis A–B pairs, along the others
+            // A–A and B–B.
+            if k % 2 == 0 {
+                q.material = 1;
+            }
+        }
+        let bench = cfg.world::<Dim3>().unwrap();
+        let mut w = World::<Dim3>::from_case(&case).unwrap();
+        (w.dt, w.neighbours.skin) = (bench.dt, bench.neighbours.skin);
+        let mut stepper = Stepper::new();
+        stepper.set_band_pairs(TASK_PAIRS);
+        let (mut modes, mut active) = ([false; 2], [0usize; 2]);
+        for step in 0..500 {
+            if step % 5 == 0 {
+                // The lists this step's pair stage will use.
+                let (t, periodic) = (w.time, w.periodic);
+                if w.neighbours
+                    .needs_rebuild(&w.particles, &w.walls, t, &periodic)
+                {
+                    w.neighbours
+                        .rebuild(&mut w.particles, &w.walls, t, &periodic);
+                }
+                // At every other check, two pairs in five start afresh (a
+                // state as valid as any for this comparison): in a dense
+                // bed, a region's records then grow in number during the
+                // pass, and its writes overtake the reads not yet done.
+                let mut want = w.neighbours.pair_hist.to_aligned();
+                if step % 10 == 5 {
+                    for (k, h) in want.iter_mut().enumerate() {
+                        if k % 5 < 2 {
+                            *h = ContactHistory::default();
+                        }
+                    }
+                    w.neighbours.pair_hist = PairHistories::from_aligned(&want);
+                }
+                let (p, nl) = (&w.particles, &w.neighbours);
+                let (dt, inv_dt) = (w.dt, 1.0 / w.dt);
+                for (q, h) in nl.pairs.iter().zip(want.iter_mut()) {
+                    let (i, j) = (q.first as usize, q.second as usize);
+                    let d = separation(&w.periodic, p.pos[i], p.pos[j]);
+                    let kin = pair_kinematics::<Dim3>(p, i, j, d, dt, inv_dt);
+                    let pc = w
+                        .table
+                        .particle_particle(p.material[i] as usize, p.material[j] as usize);
+                    evaluate(&kin, pc, h);
+                    if h.active {
+                        active[usize::from(pc.adhesive())] += 1;
+                    }
+                }
+                let rebuilds = w.neighbours.rebuilds;
+                stepper.compute_forces(&mut w);
+                assert_eq!(w.neighbours.rebuilds, rebuilds, "the same lists");
+                let got = w.neighbours.pair_hist.to_aligned();
+                for (k, (g, e)) in got.iter().zip(&want).enumerate() {
+                    // Debug prints every f64 exactly (and −0 as −0).
+                    assert_eq!(format!("{g:?}"), format!("{e:?}"), "step {step}, pair {k}");
+                }
+                modes[usize::from(stepper.sparse)] = true;
+                stepper.couple_gas(&mut w);
+                stepper.integrate(&mut w).unwrap();
+            } else {
+                stepper.step(&mut w).unwrap();
+            }
+        }
+        assert!(
+            w.neighbours.rebuilds > 2,
+            "rebuilt: {}",
+            w.neighbours.rebuilds
+        );
+        assert_eq!(modes, [true, true], "in both pair modes");
+        assert!(
+            active.iter().all(|&a| a > 1000),
+            "active contacts checked, not adhesive / adhesive: {active:?}"
+        );
     }
 
     /// The pair loop's batch path (kinematics formed in the kernel) gives
