@@ -241,10 +241,9 @@ impl<V: Vector> PairHistories<V> {
             .enumerate()
             .for_each(|(r, targets)| {
                 let base = r * REGION;
-                let first = base;
                 let mut hint = 0;
                 let live = self.span(r).filter(|&k| self.is_live(k));
-                for (place, k) in (first..).zip(live) {
+                for (place, k) in (base..).zip(live) {
                     if self.records[place].active {
                         targets[place - base] = seek(new_len, old_key(k), &new_key, &mut hint);
                     }

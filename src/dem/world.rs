@@ -465,6 +465,13 @@ fn lane_index(k: usize, active: bool, place: usize) -> u32 {
     (place << 16 | usize::from(active) << 15 | k) as u32
 }
 
+/// The pair, was-active flag and place that [`lane_index`] packed.
+#[inline(always)]
+fn lane_parts(index: u32) -> (usize, bool, usize) {
+    let k = (index & 0x7fff) as usize;
+    (k, index & 1 << 15 != 0, (index >> 16) as usize)
+}
+
 /// Evaluate the batch of touching pairs and write each lane's record
 /// (through `cursor`) and slot (`records` and `slots` as the lanes'
 /// [`lane_index`]); empties it.
@@ -479,8 +486,7 @@ fn finish_pairs<D: Dim>(
 ) {
     batch.run_pairs::<D::V>(dt, inv_dt);
     for l in 0..batch.len {
-        let index = batch.index[l];
-        let (k, place) = ((index & 0x7fff) as usize, (index >> 16) as usize);
+        let (k, was_active, place) = lane_parts(batch.index[l]);
         let half_overlap = batch.aux[l];
         if batch.overlap(l) > 0.0 {
             // Touching (a contact that forms now started from a fresh
@@ -500,7 +506,7 @@ fn finish_pairs<D: Dim>(
             // default, whatever else it held, so it is not carried here.
             let kin = batch.kinematics::<D::V>(l);
             let mut h = ContactHistory {
-                active: index & 1 << 15 != 0,
+                active: was_active,
                 ..Default::default()
             };
             let cf = evaluate(&kin, &batch.constants(l), &mut h);
@@ -533,7 +539,6 @@ struct PairStage<'a, D: Dim> {
     uniform: Option<&'a PairConstants>,
     /// The one size and density (a monodisperse powder).
     body: Option<Body>,
-    sparse: bool,
     touched: &'a [AtomicU64],
     dt: f64,
     inv_dt: f64,
@@ -542,12 +547,10 @@ struct PairStage<'a, D: Dim> {
 impl<D: Dim> PairStage<'_, D> {
     /// One task: the pairs of one region, their records (updated in place
     /// through a [`Cursor`]), slots and live words, in the sparse mode or
-    /// not (`SPARSE`, the stage's `sparse`, a constant so that it is not
-    /// tested per pair).
+    /// not (`SPARSE`, a constant so that it is not tested per pair).
     #[inline(always)]
     fn task<const SPARSE: bool>(&self, args: TaskArgs<'_, D>) {
         let (batch, pairs, records, slots, live) = args;
-        debug_assert_eq!(SPARSE, self.sparse);
         let sparse = SPARSE;
         let (p, periodic, body) = (self.p, self.periodic, self.body);
         let (dt, inv_dt) = (self.dt, self.inv_dt);
@@ -942,7 +945,6 @@ impl<D: Dim> Stepper<D> {
             periodic,
             uniform,
             body,
-            sparse,
             touched: &self.touched[..],
             dt,
             inv_dt,
