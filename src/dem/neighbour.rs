@@ -371,6 +371,26 @@ impl<D: Dim> NeighbourList<D> {
         self.generation.value()
     }
 
+    /// Whether each list has one history per entry, as every list this
+    /// program builds has (a list read back from a damaged file may not:
+    /// the error says which list and how many of each).
+    pub fn check_histories(&self) -> Result<(), String> {
+        let (pairs, walls) = (self.pairs.len(), self.walls.len());
+        if self.pair_hist.len() != pairs {
+            return Err(format!(
+                "{} pair histories for {pairs} pairs",
+                self.pair_hist.len()
+            ));
+        }
+        if self.wall_hist.len() != walls {
+            return Err(format!(
+                "{} wall histories for {walls} wall candidates",
+                self.wall_hist.len()
+            ));
+        }
+        Ok(())
+    }
+
     /// Mark the lists as changed (see [`Generation`]).
     pub fn renew_generation(&mut self) {
         self.generation = Generation::fresh();

@@ -118,7 +118,15 @@ pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
             "format {version} but this program reads {FORMAT_VERSION}"
         )));
     }
-    postcard::from_bytes(&bytes).map_err(|e| format_error(e.to_string()))
+    let ck: Checkpoint = postcard::from_bytes(&bytes).map_err(|e| format_error(e.to_string()))?;
+    // Lists that disagree with their histories would fail at the first
+    // step; named here instead.
+    match &ck.world {
+        AnyWorld::Two(w) => w.neighbours.check_histories(),
+        AnyWorld::Three(w) => w.neighbours.check_histories(),
+    }
+    .map_err(format_error)?;
+    Ok(ck)
 }
 
 #[cfg(test)]
@@ -144,6 +152,42 @@ mod tests {
         let empty = dir.join("empty.ckpt");
         std::fs::write(&empty, b"").unwrap();
         assert!(matches!(load(&empty), Err(CheckpointError::Format { .. })));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A checkpoint whose pair list and histories disagree (a damaged
+    /// file that still decodes) is refused with both counts, not left to
+    /// fail at the first step.
+    #[test]
+    fn lists_without_their_histories_are_named() {
+        use crate::bench::BenchConfig;
+        use crate::case::Dimension;
+        use crate::dem::pair_history::PairHistories;
+        use crate::dem::world::Stepper;
+        let cfg = BenchConfig::for_particles(Dimension::Three, 1000, false);
+        let mut w = cfg.world::<Dim3>().unwrap();
+        Stepper::new().step(&mut w).unwrap();
+        let pairs = w.neighbours.pairs.len();
+        assert!(pairs > 0);
+        w.neighbours.pair_hist = PairHistories::from_aligned(&[]);
+        let ck = Checkpoint {
+            format_version: FORMAT_VERSION,
+            case_hash: String::new(),
+            world: AnyWorld::Three(w),
+            trace_len: 0,
+            die_mass_len: 0,
+            wall_time_s: 0.0,
+            observer_state: ObserverState::default(),
+        };
+        let dir = std::env::temp_dir().join(format!("diefill-ckpt-lists-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("damaged.ckpt");
+        save(&path, &ck).unwrap();
+        let e = load(&path).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("0 pair histories for {pairs} pairs")),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
