@@ -7,5 +7,6 @@ pub mod material;
 pub mod neighbour;
 pub mod pair_history;
 pub mod particles;
+pub mod team;
 pub mod timestep;
 pub mod world;

@@ -404,21 +404,42 @@ impl<D: Dim> NeighbourList<D> {
         t: f64,
         periodic: &Option<PeriodicAxis>,
     ) -> bool {
+        self.stale(p, walls, t)
+            || (0..p.len())
+                .into_par_iter()
+                .step_by(crate::dem::world::PARALLEL_MIN)
+                .any(|a| {
+                    let b = (a + crate::dem::world::PARALLEL_MIN).min(p.len());
+                    self.moved_past_half_skin(p, a..b, periodic)
+                })
+    }
+
+    /// Whether the lists need a rebuild whatever the particles' moves:
+    /// never built, particles added or removed, or a wall moved more than
+    /// half the skin.
+    pub fn stale(&self, p: &Particles<D>, walls: &[Wall<D::V>], t: f64) -> bool {
         if !self.built || self.ref_pos.len() != p.len() {
             return true;
         }
         let half2 = 0.25 * self.skin * self.skin;
-        let wall_moved = walls
+        walls
             .iter()
             .zip(&self.ref_wall_disp)
-            .any(|(w, r)| (w.displacement(t) - *r).length_squared() > half2);
-        if wall_moved {
-            return true;
-        }
-        p.pos
-            .par_iter()
-            .zip(self.ref_pos.par_iter())
-            .with_min_len(crate::dem::world::PARALLEL_MIN)
+            .any(|(w, r)| (w.displacement(t) - *r).length_squared() > half2)
+    }
+
+    /// Whether a particle of `range` moved more than half the skin since
+    /// the last rebuild (the lists not [`stale`](Self::stale)).
+    pub fn moved_past_half_skin(
+        &self,
+        p: &Particles<D>,
+        range: std::ops::Range<usize>,
+        periodic: &Option<PeriodicAxis>,
+    ) -> bool {
+        let half2 = 0.25 * self.skin * self.skin;
+        p.pos[range.clone()]
+            .iter()
+            .zip(&self.ref_pos[range])
             .any(|(x, r)| separation(periodic, *r, *x).length_squared() > half2)
     }
 

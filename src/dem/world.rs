@@ -31,14 +31,14 @@ use crate::dem::material::{PairConstants, PairTable};
 use crate::dem::neighbour::{NeighbourList, Pair, reserve_total};
 use crate::dem::pair_history::{Cursor, REGION, stored};
 use crate::dem::particles::Particles;
+use crate::dem::team::{ChunksMut, Team};
 use crate::dem::timestep::case_rayleigh_step;
 use crate::geometry::periodic::{PeriodicAxis, separation};
 use crate::geometry::wall::Wall;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::cell::RefCell;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// Problems found while turning a validated case into a world.
@@ -348,6 +348,31 @@ fn same_body<D: Dim>(p: &Particles<D>) -> Option<Body> {
 /// few touching pairs per chunk, the kernel still runs on full batches
 /// (one per chunk left it mostly padding).
 const TASK_PAIRS: usize = REGION;
+
+/// Wall candidates per item of the wall loop (a multiple of [`LANES`]).
+const WALL_ITEM: usize = 8 * LANES;
+
+/// Whether the neighbour lists need a rebuild, the particles' part checked
+/// in parallel on `team`.
+fn moved_on<D: Dim>(team: &Team, w: &World<D>) -> bool {
+    let nl = &w.neighbours;
+    if nl.stale(&w.particles, &w.walls, w.time) {
+        return true;
+    }
+    let n = w.particles.len();
+    let moved = AtomicBool::new(false);
+    let chunks = n.div_ceil(PARALLEL_MIN);
+    let check = |c: usize| {
+        let range = c * PARALLEL_MIN..((c + 1) * PARALLEL_MIN).min(n);
+        if !moved.load(Ordering::Relaxed)
+            && nl.moved_past_half_skin(&w.particles, range, &w.periodic)
+        {
+            moved.store(true, Ordering::Relaxed);
+        }
+    };
+    team.for_each(chunks, check);
+    moved.into_inner()
+}
 
 /// Pairs per band of the pair stage (a power of two and a multiple of
 /// [`TASK_PAIRS`]).
@@ -764,6 +789,9 @@ pub struct Stepper<D: Dim> {
     /// The bands of the pair stage and the gather, and the slot ring.
     bands: Bands,
     wall_slots: Vec<WallSlot<D>>,
+    /// The threads of the step's parallel loops (see [`Team`]), started
+    /// at the first step with the current rayon pool's thread count.
+    team: Option<Team>,
     pub timings: StageTimings,
 }
 
@@ -776,6 +804,7 @@ impl<D: Dim> Stepper<D> {
             touched: vec![],
             bands: Bands::default(),
             wall_slots: vec![],
+            team: None,
             timings: StageTimings::default(),
         }
     }
@@ -811,9 +840,10 @@ impl<D: Dim> Stepper<D> {
         let dt = w.dt;
         let inv_dt = 1.0 / dt;
         let clock = Instant::now();
-        if w.neighbours
-            .needs_rebuild(&w.particles, &w.walls, t, &w.periodic)
-        {
+        let team = &*self
+            .team
+            .get_or_insert_with(|| Team::new(rayon::current_num_threads()));
+        if moved_on(team, w) {
             w.neighbours
                 .rebuild(&mut w.particles, &w.walls, t, &w.periodic);
         }
@@ -842,81 +872,94 @@ impl<D: Dim> Stepper<D> {
         let periodic = &w.periodic;
         let walls = &w.walls;
         let t_mid = t - 0.5 * dt;
-        nl.walls
-            .par_chunks(LANES)
-            .zip(nl.wall_hist.par_chunks_mut(LANES))
-            .zip(self.wall_slots.par_chunks_mut(LANES))
-            .with_min_len(PARALLEL_MIN_WALLS / LANES)
-            .for_each(|((cands, hist), slots)| {
-                with_batch(None, None, |batch| {
-                    for (k, ((q, h), slot)) in cands
-                        .iter()
-                        .zip(hist.iter_mut())
-                        .zip(slots.iter_mut())
-                        .enumerate()
-                    {
-                        let i = q.particle as usize;
-                        let wall = &walls[q.wall as usize];
-                        let r = p.radius[i];
-                        let prox = wall.proximity(p.pos[i], t);
-                        if !wall.present(t) || (!h.active && prox.distance > r) {
-                            // An inactive history is the default already (a
-                            // contact that breaks is reset), so it is written
-                            // only when a wall that is gone leaves an active one.
-                            if h.active {
-                                *h = Default::default();
+        let wall_cands = &nl.walls[..];
+        team.for_chunks(
+            (
+                ChunksMut::new(&mut nl.wall_hist, WALL_ITEM),
+                ChunksMut::new(&mut self.wall_slots, WALL_ITEM),
+            ),
+            2 * PARALLEL_MIN_WALLS / WALL_ITEM,
+            |c, (hist, slots)| {
+                let cands = &wall_cands[c * WALL_ITEM..c * WALL_ITEM + hist.len()];
+                let lanes = cands
+                    .chunks(LANES)
+                    .zip(hist.chunks_mut(LANES))
+                    .zip(slots.chunks_mut(LANES));
+                for ((cands, hist), slots) in lanes {
+                    with_batch(None, None, |batch| {
+                        for (k, ((q, h), slot)) in cands
+                            .iter()
+                            .zip(hist.iter_mut())
+                            .zip(slots.iter_mut())
+                            .enumerate()
+                        {
+                            let i = q.particle as usize;
+                            let wall = &walls[q.wall as usize];
+                            let r = p.radius[i];
+                            let prox = wall.proximity(p.pos[i], t);
+                            if !wall.present(t) || (!h.active && prox.distance > r) {
+                                // An inactive history is the default already (a
+                                // contact that breaks is reset), so it is written
+                                // only when a wall that is gone leaves an active one.
+                                if h.active {
+                                    *h = Default::default();
+                                }
+                                *slot = WallSlot::default();
+                                continue;
                             }
-                            *slot = WallSlot::default();
-                            continue;
-                        }
-                        let overlap = r - prox.distance;
-                        let n = prox.normal;
-                        let lever = prox.distance;
-                        let vc =
-                            p.vel[i] + D::cross_av(p.omega[i], n * lever) - wall.velocity_at(t_mid);
-                        let vt = vc - n * vc.dot(n);
-                        let kin = ContactKinematics {
-                            normal: n,
-                            overlap,
-                            d_overlap: vc.dot(n) * dt,
-                            d_delta_t: vt * dt,
-                            r_star: r,
-                            m_star: p.mass[i],
-                            dt,
-                            inv_dt,
-                        };
-                        let pc = table.particle_wall(p.material[i] as usize, wall.material);
-                        if overlap > 0.0 && !pc.adhesive() {
-                            // Touching, not adhesive: to the batch (a contact
-                            // that forms now starts from a fresh history, as
-                            // in `evaluate`).
-                            if !h.active {
-                                *h = ContactHistory {
-                                    active: true,
-                                    ..Default::default()
-                                };
+                            let overlap = r - prox.distance;
+                            let n = prox.normal;
+                            let lever = prox.distance;
+                            let vc = p.vel[i] + D::cross_av(p.omega[i], n * lever)
+                                - wall.velocity_at(t_mid);
+                            let vt = vc - n * vc.dot(n);
+                            let kin = ContactKinematics {
+                                normal: n,
+                                overlap,
+                                d_overlap: vc.dot(n) * dt,
+                                d_delta_t: vt * dt,
+                                r_star: r,
+                                m_star: p.mass[i],
+                                dt,
+                                inv_dt,
+                            };
+                            let pc = table.particle_wall(p.material[i] as usize, wall.material);
+                            if overlap > 0.0 && !pc.adhesive() {
+                                // Touching, not adhesive: to the batch (a contact
+                                // that forms now starts from a fresh history, as
+                                // in `evaluate`).
+                                if !h.active {
+                                    *h = ContactHistory {
+                                        active: true,
+                                        ..Default::default()
+                                    };
+                                }
+                                batch.push(k as u32, lever, &kin, pc, h);
+                                continue;
                             }
-                            batch.push(k as u32, lever, &kin, pc, h);
-                            continue;
+                            let cf = evaluate(&kin, pc, h);
+                            *slot = WallSlot {
+                                force: cf.on_first,
+                                torque: D::cross_vv(n * lever, cf.tangential_on_first),
+                            };
                         }
-                        let cf = evaluate(&kin, pc, h);
-                        *slot = WallSlot {
-                            force: cf.on_first,
-                            torque: D::cross_vv(n * lever, cf.tangential_on_first),
-                        };
-                    }
-                    batch.run::<D::V>();
-                    for l in 0..batch.len {
-                        let k = batch.index[l] as usize;
-                        batch.history(l, &mut hist[k]);
-                        let (force, tangential) = batch.forces::<D::V>(l);
-                        slots[k] = WallSlot {
-                            force,
-                            torque: D::cross_vv(batch.normal::<D::V>(l) * batch.aux[l], tangential),
-                        };
-                    }
-                })
-            });
+                        batch.run::<D::V>();
+                        for l in 0..batch.len {
+                            let k = batch.index[l] as usize;
+                            batch.history(l, &mut hist[k]);
+                            let (force, tangential) = batch.forces::<D::V>(l);
+                            slots[k] = WallSlot {
+                                force,
+                                torque: D::cross_vv(
+                                    batch.normal::<D::V>(l) * batch.aux[l],
+                                    tangential,
+                                ),
+                            };
+                        }
+                    })
+                }
+            },
+        );
 
         let c2 = Instant::now();
         self.timings.wall_forces += c2 - c1;
@@ -970,16 +1013,22 @@ impl<D: Dim> Stepper<D> {
             // A band starts at a region's start, so each task is one region
             // of the histories.
             debug_assert!(pair_start.is_multiple_of(TASK_PAIRS));
-            pairs_all[pair_start..pair_end]
-                .par_chunks(TASK_PAIRS)
-                .zip(records_all[pair_start..pair_end].par_chunks_mut(TASK_PAIRS))
-                .zip(self.pair_slots[ring_start..ring_start + len].par_chunks_mut(TASK_PAIRS))
-                .zip(
-                    live_all[pair_start / LANES..pair_end.div_ceil(LANES)]
-                        .par_chunks_mut(TASK_PAIRS / LANES),
-                )
-                .with_min_len(PARALLEL_MIN.div_ceil(TASK_PAIRS))
-                .for_each(|(((pairs, records), slots), live)| {
+            let pairs_band = &pairs_all[pair_start..pair_end];
+            team.for_chunks(
+                (
+                    ChunksMut::new(&mut records_all[pair_start..pair_end], TASK_PAIRS),
+                    ChunksMut::new(
+                        &mut self.pair_slots[ring_start..ring_start + len],
+                        TASK_PAIRS,
+                    ),
+                    ChunksMut::new(
+                        &mut live_all[pair_start / LANES..pair_end.div_ceil(LANES)],
+                        TASK_PAIRS / LANES,
+                    ),
+                ),
+                2 * PARALLEL_MIN.div_ceil(TASK_PAIRS),
+                |c, (records, slots, live)| {
+                    let pairs = &pairs_band[c * TASK_PAIRS..c * TASK_PAIRS + records.len()];
                     with_batch(batch_constants, body, |batch| {
                         let args = (batch, pairs, records, slots, live);
                         if sparse {
@@ -988,7 +1037,8 @@ impl<D: Dim> Stepper<D> {
                             stage.task::<false>(args);
                         }
                     })
-                });
+                },
+            );
             let c = Instant::now();
             pair_time += c - clock;
 
@@ -998,12 +1048,13 @@ impl<D: Dim> Stepper<D> {
             // body (with the arrays' bases and the offset windows hoisted),
             // not a call per particle.
             const RUN: usize = 256;
-            force_out[particle_start..particle_end]
-                .par_chunks_mut(RUN)
-                .zip(torque_out[particle_start..particle_end].par_chunks_mut(RUN))
-                .enumerate()
-                .with_min_len(PARALLEL_MIN / RUN)
-                .for_each(|(c, (forces, torques))| {
+            team.for_chunks(
+                (
+                    ChunksMut::new(&mut force_out[particle_start..particle_end], RUN),
+                    ChunksMut::new(&mut torque_out[particle_start..particle_end], RUN),
+                ),
+                2 * PARALLEL_MIN / RUN,
+                |c, (forces, torques)| {
                     let base = particle_start + c * RUN;
                     let len = forces.len();
                     let radius = &radius[base..base + len];
@@ -1035,7 +1086,8 @@ impl<D: Dim> Stepper<D> {
                         *f = fs;
                         *tq = ts;
                     }
-                });
+                },
+            );
             gather_time += c.elapsed();
             (pair_start, particle_start) = (pair_end, particle_end);
         }
@@ -1053,6 +1105,9 @@ impl<D: Dim> Stepper<D> {
     /// x(t+Δt) = x(t) + v(t+Δt/2)Δt, the same for spin; time advances.
     pub fn integrate(&mut self, w: &mut World<D>) -> Result<(), StepError> {
         let clock = Instant::now();
+        let team = &*self
+            .team
+            .get_or_insert_with(|| Team::new(rayon::current_num_threads()));
         let dt = w.dt;
         let g = w.gravity;
         let periodic = w.periodic;
@@ -1083,13 +1138,15 @@ impl<D: Dim> Stepper<D> {
         // is then a plain loop body (a zip of eight parallel iterators cost
         // a third more instructions per particle).
         const RUN: usize = 1024;
-        let any_bad = vel
-            .par_chunks_mut(RUN)
-            .zip(pos.par_chunks_mut(RUN))
-            .zip(omega.par_chunks_mut(RUN))
-            .enumerate()
-            .with_min_len(PARALLEL_MIN / RUN)
-            .map(|(c, ((vel, pos), omega))| {
+        let any_bad = AtomicBool::new(false);
+        team.for_chunks(
+            (
+                ChunksMut::new(vel, RUN),
+                ChunksMut::new(pos, RUN),
+                ChunksMut::new(omega, RUN),
+            ),
+            2 * PARALLEL_MIN / RUN,
+            |c, (vel, pos, omega)| {
                 let range = c * RUN..c * RUN + vel.len();
                 let (force, torque) = (&force[range.clone()], &torque[range.clone()]);
                 let (inv_mass, inv_inertia) =
@@ -1111,9 +1168,12 @@ impl<D: Dim> Stepper<D> {
                         inv_inertia[k],
                     );
                 }
-                bad
-            })
-            .reduce(|| false, |a, b| a | b);
+                if bad {
+                    any_bad.store(true, Ordering::Relaxed);
+                }
+            },
+        );
+        let any_bad = any_bad.into_inner();
         w.time = (w.step + 1) as f64 * dt;
         w.step += 1;
         self.timings.integrate += clock.elapsed();
