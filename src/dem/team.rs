@@ -384,6 +384,66 @@ impl Team {
     }
 }
 
+/// A slice that the items of one team loop write and read in parts that
+/// the loop's schedule keeps apart in time: an item may take a range for
+/// writing, or read elements, that no item running at the same time
+/// writes. For loops whose items hand results to later items (see
+/// [`crate::dem::world`]'s band pipeline), where a chunk per item
+/// ([`ChunksMut`]) cannot say who reads what.
+pub struct SharedSlice<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _life: PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: as for `ChunksMut`; the callers of the unsafe accessors keep
+// concurrent accesses to one element apart.
+unsafe impl<T: Send + Sync> Sync for SharedSlice<'_, T> {}
+unsafe impl<T: Send + Sync> Send for SharedSlice<'_, T> {}
+
+impl<'a, T> SharedSlice<'a, T> {
+    pub fn new(slice: &'a mut [T]) -> Self {
+        SharedSlice {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+            _life: PhantomData,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Elements `range`, to write.
+    ///
+    /// # Safety
+    /// No other thread reads or writes them while the slice lives.
+    #[inline(always)]
+    pub unsafe fn range_mut(&self, range: std::ops::Range<usize>) -> &'a mut [T] {
+        assert!(range.start <= range.end && range.end <= self.len);
+        // SAFETY: in bounds; exclusive by the caller's contract.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.len()) }
+    }
+
+    /// Element `i`, read.
+    ///
+    /// # Safety
+    /// `i < len()`, and no thread writes element `i` meanwhile.
+    #[inline(always)]
+    pub unsafe fn get(&self, i: usize) -> T
+    where
+        T: Copy,
+    {
+        debug_assert!(i < self.len);
+        // SAFETY: the caller's contract.
+        unsafe { self.ptr.add(i).read() }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

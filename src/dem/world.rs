@@ -31,14 +31,14 @@ use crate::dem::material::{PairConstants, PairTable};
 use crate::dem::neighbour::{NeighbourList, Pair, reserve_total};
 use crate::dem::pair_history::{Cursor, REGION, stored};
 use crate::dem::particles::Particles;
-use crate::dem::team::{ChunksMut, Team};
+use crate::dem::team::{ChunksMut, SharedSlice, Team};
 use crate::dem::timestep::case_rayleigh_step;
 use crate::geometry::periodic::{PeriodicAxis, separation};
 use crate::geometry::wall::Wall;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::cell::RefCell;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// Problems found while turning a validated case into a world.
@@ -229,7 +229,9 @@ impl<D: Dim> World<D> {
     }
 }
 
-/// Wall-clock time spent in each stage.
+/// Wall-clock time spent in each stage. The pair stage and the gather
+/// run as one pipeline (see [`Stepper::compute_forces`]); its time is
+/// shared between them as their items' own times were.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct StageTimings {
     pub neighbour: Duration,
@@ -384,6 +386,90 @@ const BAND_PAIRS: usize = 16 * TASK_PAIRS;
 struct Band {
     pairs: u32,
     particles: u32,
+    /// The earliest pair that the sums of this band's particles read.
+    earliest: u32,
+    /// The bands whose sums must all be done before this band's pairs may
+    /// write their slots (the ones that read slots this band's pairs
+    /// overwrite in the ring).
+    guard: u32,
+}
+
+/// A run of the step pipeline's items: band `band`'s pair tasks, or its
+/// sums, from item `first` on (see [`Stepper::compute_forces`]).
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    first: u32,
+    band: u32,
+    sums: bool,
+}
+
+/// A band's pair tasks and sums done in the current step.
+#[derive(Debug, Default)]
+struct BandProgress {
+    pairs: AtomicU32,
+    gathers: AtomicU32,
+}
+
+/// Advance `ready`, the number of leading bands whose items of one kind
+/// are all done (`done(band)`), as far as it goes, and return it. Any
+/// thread may advance it: the one that finishes a band's last item, or
+/// one waiting for it.
+fn advance(
+    ready: &AtomicUsize,
+    progress: &[BandProgress],
+    done: impl Fn((&BandProgress, usize)) -> bool,
+) -> usize {
+    loop {
+        let r = ready.load(Ordering::SeqCst);
+        if r >= progress.len() || !done((&progress[r], r)) {
+            return r;
+        }
+        let _ = ready.compare_exchange(r, r + 1, Ordering::SeqCst, Ordering::SeqCst);
+    }
+}
+
+/// Spin until `ready()`; false if an item panicked meanwhile (the step
+/// is then abandoned, its panic raised by the team).
+fn wait_for(ready: impl Fn() -> bool, failed: &AtomicBool) -> bool {
+    let mut spins = 0u32;
+    while !ready() {
+        if failed.load(Ordering::Relaxed) {
+            return false;
+        }
+        spins = spins.wrapping_add(1);
+        if spins.is_multiple_of(1024) {
+            // The item waited for is on a thread that was descheduled.
+            std::thread::yield_now();
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+    true
+}
+
+/// Sets the flag if dropped while unwinding, so that the items waiting
+/// on a panicked one stop waiting.
+struct AbortOnUnwind<'a>(&'a AtomicBool);
+
+impl Drop for AbortOnUnwind<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
+/// Particles per item of the gather.
+const GATHER_RUN: usize = 256;
+
+impl Band {
+    fn pair_items(&self, pair_start: usize) -> usize {
+        (self.pairs as usize - pair_start).div_ceil(TASK_PAIRS)
+    }
+
+    fn gather_items(&self, particle_start: usize) -> usize {
+        (self.particles as usize - particle_start).div_ceil(GATHER_RUN)
+    }
 }
 
 /// The pair stage's schedule in bands of [`BAND_PAIRS`] pairs, and the
@@ -412,6 +498,12 @@ struct Bands {
     mask: usize,
     /// The ring's length.
     slots: usize,
+    /// The pipeline's items (every band's pair tasks and sums), and their
+    /// order.
+    items: usize,
+    segments: Vec<Segment>,
+    /// Whether the plan is for more than one thread (see [`Bands::plan`]).
+    lag: bool,
     /// The lists and particle count the plan is for.
     generation: u64,
     pairs: usize,
@@ -425,6 +517,9 @@ impl Default for Bands {
             ends: vec![],
             mask: usize::MAX,
             slots: 0,
+            items: 0,
+            segments: vec![],
+            lag: false,
             generation: 0,
             pairs: 0,
             particles: 0,
@@ -433,13 +528,17 @@ impl Default for Bands {
 }
 
 impl Bands {
-    fn fits<D: Dim>(&self, nl: &NeighbourList<D>, particles: usize) -> bool {
-        self.generation == nl.generation()
+    fn fits<D: Dim>(&self, nl: &NeighbourList<D>, particles: usize, lag: bool) -> bool {
+        self.lag == lag
+            && self.generation == nl.generation()
             && self.pairs == nl.pairs.len()
             && self.particles == particles
     }
 
-    fn plan<D: Dim>(&mut self, nl: &NeighbourList<D>, particles: usize) {
+    /// The schedule for the lists `nl`; with `lag`, each band's sums come
+    /// after the next band's pairs (for more than one thread).
+    fn plan<D: Dim>(&mut self, nl: &NeighbourList<D>, particles: usize, lag: bool) {
+        self.lag = lag;
         let n_pairs = nl.pairs.len();
         (self.generation, self.pairs, self.particles) = (nl.generation(), n_pairs, particles);
         let lower = |k: usize| nl.pairs[k].first.min(nl.pairs[k].second) as usize;
@@ -450,6 +549,12 @@ impl Bands {
         let mut reach = 0;
         let mut from = 0;
         let mut end = 0;
+        let band = |pairs: usize, particles: usize, earliest: usize| Band {
+            pairs: pairs as u32,
+            particles: particles as u32,
+            earliest: earliest as u32,
+            guard: 0,
+        };
         while end < n_pairs && n_pairs >= 2 * size {
             end = (end + size).min(n_pairs);
             let upto = if end == n_pairs {
@@ -461,22 +566,88 @@ impl Bands {
             let rows = &nl.adjacency[nl.adj_offsets[from] as usize..nl.adj_offsets[upto] as usize];
             let earliest = rows.iter().map(|&e| (e >> 1) as usize).min().unwrap_or(end);
             reach = reach.max(end - earliest);
-            self.ends.push(Band {
-                pairs: end as u32,
-                particles: upto as u32,
-            });
+            self.ends.push(band(end, upto, earliest));
             from = upto;
         }
-        let ring = reach.next_power_of_two().max(size);
+        // With the lag, room for two bands' pairs beyond the reach of the
+        // sums, so that band b's pairs can be evaluated while band b − 2's
+        // particles are still being summed (see the pipeline's order
+        // below); without, the reach is enough.
+        let ring = if lag {
+            (reach + 2 * size).next_power_of_two()
+        } else {
+            reach.next_power_of_two().max(size)
+        };
         if self.ends.is_empty() || ring >= n_pairs {
             self.ends.clear();
-            self.ends.push(Band {
-                pairs: n_pairs as u32,
-                particles: particles as u32,
-            });
+            self.ends.push(band(n_pairs, particles, 0));
             (self.mask, self.slots) = (usize::MAX, n_pairs);
         } else {
             (self.mask, self.slots) = (ring - 1, ring);
+            // Band b's pairs overwrite the slots of pairs `ring` earlier:
+            // every band whose sums read such a pair must be done first.
+            for b in 0..self.ends.len() {
+                let end = self.ends[b].pairs as usize;
+                let guard = (0..b)
+                    .filter(|&j| self.ends[j].earliest as usize + ring < end)
+                    .max()
+                    .map_or(0, |j| j + 1);
+                // With the lag, the pipeline claims band b's pairs before
+                // band b − 1's sums, so they must not wait for those (a
+                // ring of at least the reach and a band's pairs); without,
+                // before band b's own.
+                debug_assert!(guard <= b && (!lag || b == 0 || guard < b));
+                self.ends[b].guard = guard as u32;
+            }
+        }
+        // The pipeline's order, with the lag: band 0's pairs, band 1's
+        // pairs, band 0's sums, band 2's pairs, band 1's sums, …, the last
+        // band's sums. Each band's sums come a band's pairs after their
+        // own, so that the pairs they wait for are most often done by the
+        // time another thread claims them. Without (one thread): each
+        // band's pairs, then its sums, which then read slots written
+        // moments before (still in L2).
+        let n_bands = self.ends.len();
+        let mut segments = std::mem::take(&mut self.segments);
+        reserve_total(&mut segments, 2 * n_bands);
+        segments.clear();
+        let mut item = 0;
+        let mut push = |segments: &mut Vec<Segment>, band: usize, sums: bool| {
+            let (pair_start, particle_start) = self.starts(band);
+            let b = &self.ends[band];
+            let count = if sums {
+                b.gather_items(particle_start)
+            } else {
+                b.pair_items(pair_start)
+            };
+            if count > 0 {
+                segments.push(Segment {
+                    first: item as u32,
+                    band: band as u32,
+                    sums,
+                });
+                item += count;
+            }
+        };
+        for b in 0..=n_bands {
+            if b < n_bands {
+                push(&mut segments, b, false);
+            }
+            if !lag && b < n_bands {
+                push(&mut segments, b, true);
+            } else if lag && b > 0 {
+                push(&mut segments, b - 1, true);
+            }
+        }
+        self.segments = segments;
+        self.items = item;
+    }
+
+    /// Where band `b`'s pairs and particles start.
+    fn starts(&self, b: usize) -> (usize, usize) {
+        match b.checked_sub(1) {
+            Some(a) => (self.ends[a].pairs as usize, self.ends[a].particles as usize),
+            None => (0, 0),
         }
     }
 }
@@ -739,22 +910,28 @@ fn marked(bits: &[AtomicU64], i: usize) -> bool {
 /// pairs whose bit in `live` is clear are
 /// passed over (see [`Stepper`]'s `sparse`). The two variants are separate
 /// loops, so that the dense one carries no test.
+///
+/// # Safety
+/// The entries' pairs' slots and live words are written and not being
+/// written.
 #[inline(always)]
-fn gather_pairs<D: Dim, const SKIP: bool>(
+unsafe fn gather_pairs<D: Dim, const SKIP: bool>(
     entries: &[u32],
-    slots: &[PairSlot<D>],
+    slots: &SharedSlice<'_, PairSlot<D>>,
     mask: usize,
-    live: &[u32],
+    live: &SharedSlice<'_, u32>,
     r: f64,
 ) -> (D::V, D::A) {
     let mut fs = D::V::ZERO;
     let mut ts = D::A::ZERO;
     for &e in entries {
         let pair = (e >> 1) as usize;
-        if SKIP && live[pair / LANES] & (1 << (pair % LANES)) == 0 {
+        // SAFETY: the caller's contract (and pair < the list's length).
+        if SKIP && unsafe { live.get(pair / LANES) } & (1 << (pair % LANES)) == 0 {
             continue;
         }
-        let s = &slots[pair & mask];
+        // SAFETY: as above; the ring index is below its length.
+        let s = unsafe { slots.get(pair & mask) };
         // +force for the first body, −force for the second: the sign bit
         // flipped by the entry's low bit is exactly the negation, so this
         // is bitwise the branchy sum, without a hard-to-predict branch.
@@ -788,6 +965,8 @@ pub struct Stepper<D: Dim> {
     touched: Vec<AtomicU64>,
     /// The bands of the pair stage and the gather, and the slot ring.
     bands: Bands,
+    /// Each band's items done in the current step.
+    progress: Vec<BandProgress>,
     wall_slots: Vec<WallSlot<D>>,
     /// The threads of the step's parallel loops (see [`Team`]), started
     /// at the first step with the current rayon pool's thread count.
@@ -803,6 +982,7 @@ impl<D: Dim> Stepper<D> {
             forced_mode: None,
             touched: vec![],
             bands: Bands::default(),
+            progress: vec![],
             wall_slots: vec![],
             team: None,
             timings: StageTimings::default(),
@@ -832,9 +1012,11 @@ impl<D: Dim> Stepper<D> {
     ///
     /// The pair stage and the gather run band by band (see [`Bands`]): the
     /// pairs of one band, then the sums of the particles that band
-    /// completes, which read slots written moments before. Each slot and
-    /// each sum is the same as in one pass over all pairs and then all
-    /// particles, so the bits do not depend on the bands.
+    /// completes, which read slots written moments before; on more than
+    /// one thread as a pipeline, a band's sums after the next band's
+    /// pairs, with no barrier between bands. Each slot and each sum is the
+    /// same as in one pass over all pairs and then all particles, so the
+    /// bits do not depend on the bands, their order or the threads.
     pub fn compute_forces(&mut self, w: &mut World<D>) {
         let t = w.time;
         let dt = w.dt;
@@ -848,8 +1030,9 @@ impl<D: Dim> Stepper<D> {
                 .rebuild(&mut w.particles, &w.walls, t, &w.periodic);
         }
         let nl = &mut w.neighbours;
-        if !self.bands.fits(nl, w.particles.len()) {
-            self.bands.plan(nl, w.particles.len());
+        let lag = team.threads() > 1;
+        if !self.bands.fits(nl, w.particles.len(), lag) {
+            self.bands.plan(nl, w.particles.len(), lag);
         }
         let ring = self.bands.slots;
         reserve_total(&mut self.pair_slots, ring);
@@ -1002,95 +1185,146 @@ impl<D: Dim> Stepper<D> {
             &nl.wall_offsets[..],
         );
         let (live_all, records_all) = nl.pair_hist.parts_mut();
-        let mut pair_time = Duration::ZERO;
-        let mut gather_time = Duration::ZERO;
-        let (mut pair_start, mut particle_start) = (0, 0);
-        for band in &self.bands.ends {
-            let clock = Instant::now();
-            let (pair_end, particle_end) = (band.pairs as usize, band.particles as usize);
-            let ring_start = pair_start & mask;
-            let len = pair_end - pair_start;
-            // A band starts at a region's start, so each task is one region
-            // of the histories.
-            debug_assert!(pair_start.is_multiple_of(TASK_PAIRS));
-            let pairs_band = &pairs_all[pair_start..pair_end];
-            team.for_chunks(
-                (
-                    ChunksMut::new(&mut records_all[pair_start..pair_end], TASK_PAIRS),
-                    ChunksMut::new(
-                        &mut self.pair_slots[ring_start..ring_start + len],
-                        TASK_PAIRS,
-                    ),
-                    ChunksMut::new(
-                        &mut live_all[pair_start / LANES..pair_end.div_ceil(LANES)],
-                        TASK_PAIRS / LANES,
-                    ),
-                ),
-                2 * PARALLEL_MIN.div_ceil(TASK_PAIRS),
-                |c, (records, slots, live)| {
-                    let pairs = &pairs_band[c * TASK_PAIRS..c * TASK_PAIRS + records.len()];
-                    with_batch(batch_constants, body, |batch| {
-                        let args = (batch, pairs, records, slots, live);
-                        if sparse {
-                            stage.task::<true>(args);
-                        } else {
-                            stage.task::<false>(args);
-                        }
-                    })
-                },
-            );
-            let c = Instant::now();
-            pair_time += c - clock;
-
-            let pair_slots = &self.pair_slots[..];
-            let pair_live = &*live_all;
-            // In runs of particles, so that the per-particle work is a loop
-            // body (with the arrays' bases and the offset windows hoisted),
-            // not a call per particle.
-            const RUN: usize = 256;
-            team.for_chunks(
-                (
-                    ChunksMut::new(&mut force_out[particle_start..particle_end], RUN),
-                    ChunksMut::new(&mut torque_out[particle_start..particle_end], RUN),
-                ),
-                2 * PARALLEL_MIN / RUN,
-                |c, (forces, torques)| {
-                    let base = particle_start + c * RUN;
-                    let len = forces.len();
-                    let radius = &radius[base..base + len];
-                    let adj_offsets = &adj_offsets[base..=base + len];
-                    let wall_offsets = &wall_offsets[base..=base + len];
-                    for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
-                        let entries =
-                            &adjacency[adj_offsets[k] as usize..adj_offsets[k + 1] as usize];
-                        let (mut fs, mut ts) = if sparse {
-                            if marked(stage.touched, base + k) {
-                                gather_pairs::<D, true>(
-                                    entries, pair_slots, mask, pair_live, radius[k],
-                                )
-                            } else {
-                                // No pair of this particle has a slot: the
-                                // sum of nothing, as the loop would leave it.
-                                (D::V::ZERO, D::A::ZERO)
-                            }
-                        } else {
-                            gather_pairs::<D, false>(
-                                entries, pair_slots, mask, pair_live, radius[k],
-                            )
-                        };
-                        let (a, b) = (wall_offsets[k] as usize, wall_offsets[k + 1] as usize);
-                        for s in &wall_slots[a..b] {
-                            fs += s.force;
-                            ts += s.torque;
-                        }
-                        *f = fs;
-                        *tq = ts;
+        let bands = &self.bands;
+        let n_bands = bands.ends.len();
+        reserve_total(&mut self.progress, n_bands);
+        self.progress.clear();
+        self.progress.resize_with(n_bands, BandProgress::default);
+        let progress = &self.progress[..];
+        let (pairs_ready, gathers_ready) = (AtomicUsize::new(0), AtomicUsize::new(0));
+        let failed = AtomicBool::new(false);
+        let (pair_nanos, gather_nanos) = (AtomicU64::new(0), AtomicU64::new(0));
+        let records = SharedSlice::new(records_all);
+        let live = SharedSlice::new(live_all);
+        let slots = SharedSlice::new(&mut self.pair_slots[..]);
+        let forces = SharedSlice::new(&mut force_out[..]);
+        let torques = SharedSlice::new(&mut torque_out[..]);
+        // The items, claimed in the order of `Bands::segments`: band 0's
+        // pair tasks, band 1's, band 0's sums, band 2's pair tasks, band
+        // 1's sums, … A band's sums wait until the pairs of every band up
+        // to theirs are done; a band's pairs wait until the sums that read
+        // the ring slots they overwrite are done. Each waits only on items
+        // claimed before it, so the items run as a pipeline with no
+        // barrier between bands: while one thread sums a band, another
+        // evaluates the pairs of the band after next.
+        let item = |i: usize| {
+            let segment =
+                bands.segments[bands.segments.partition_point(|s| s.first as usize <= i) - 1];
+            let b = segment.band as usize;
+            let band = bands.ends[b];
+            let (pair_start, particle_start) = bands.starts(b);
+            let k = i - segment.first as usize;
+            if !segment.sums {
+                let ready = || {
+                    advance(&gathers_ready, progress, |q| {
+                        q.0.gathers.load(Ordering::SeqCst) as usize
+                            == bands.ends[q.1].gather_items(bands.starts(q.1).1)
+                    }) >= band.guard as usize
+                };
+                if !wait_for(ready, &failed) {
+                    return;
+                }
+                let clock = Instant::now();
+                let _abort = AbortOnUnwind(&failed);
+                let from = pair_start + k * TASK_PAIRS;
+                let to = (from + TASK_PAIRS).min(band.pairs as usize);
+                // A band starts at a region's start, so each task is one
+                // region of the histories.
+                debug_assert!(pair_start.is_multiple_of(TASK_PAIRS));
+                // SAFETY: task `k` of band `b` is the only item that touches
+                // these pairs' records and live words, and these slots are
+                // read only by sums of bands up to `b`, which run after this
+                // item is done, or by sums that read pairs a ring's length
+                // earlier, which `ready` waited for.
+                let (records, slots, live) = unsafe {
+                    (
+                        records.range_mut(from..to),
+                        slots.range_mut(from & mask..(from & mask) + (to - from)),
+                        live.range_mut(from / LANES..to.div_ceil(LANES)),
+                    )
+                };
+                with_batch(batch_constants, body, |batch| {
+                    let args = (batch, &pairs_all[from..to], records, slots, live);
+                    if sparse {
+                        stage.task::<true>(args);
+                    } else {
+                        stage.task::<false>(args);
                     }
-                },
-            );
-            gather_time += c.elapsed();
-            (pair_start, particle_start) = (pair_end, particle_end);
+                });
+                progress[b].pairs.fetch_add(1, Ordering::SeqCst);
+                pair_nanos.fetch_add(clock.elapsed().as_nanos() as u64, Ordering::Relaxed);
+                return;
+            }
+            let ready = || {
+                advance(&pairs_ready, progress, |q| {
+                    let (pair_start, _) = bands.starts(q.1);
+                    q.0.pairs.load(Ordering::SeqCst) as usize
+                        == bands.ends[q.1].pair_items(pair_start)
+                }) > b
+            };
+            if !wait_for(ready, &failed) {
+                return;
+            }
+            let clock = Instant::now();
+            let _abort = AbortOnUnwind(&failed);
+            let base = particle_start + k * GATHER_RUN;
+            let len = GATHER_RUN.min(band.particles as usize - base);
+            // SAFETY: sum item `k` of band `b` is the only item that writes
+            // these particles' sums.
+            let (forces, torques) = unsafe {
+                (
+                    forces.range_mut(base..base + len),
+                    torques.range_mut(base..base + len),
+                )
+            };
+            let radius = &radius[base..base + len];
+            let adj_offsets = &adj_offsets[base..=base + len];
+            let wall_offsets = &wall_offsets[base..=base + len];
+            for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
+                let entries = &adjacency[adj_offsets[k] as usize..adj_offsets[k + 1] as usize];
+                // SAFETY: the pairs of these particles are all in bands up
+                // to `b`, all done (`ready`), and their slots are not
+                // overwritten before this item is done (the bands' guards).
+                let (mut fs, mut ts) = unsafe {
+                    if sparse {
+                        if marked(stage.touched, base + k) {
+                            gather_pairs::<D, true>(entries, &slots, mask, &live, radius[k])
+                        } else {
+                            // No pair of this particle has a slot: the sum
+                            // of nothing, as the loop would leave it.
+                            (D::V::ZERO, D::A::ZERO)
+                        }
+                    } else {
+                        gather_pairs::<D, false>(entries, &slots, mask, &live, radius[k])
+                    }
+                };
+                let (a, b) = (wall_offsets[k] as usize, wall_offsets[k + 1] as usize);
+                for s in &wall_slots[a..b] {
+                    fs += s.force;
+                    ts += s.torque;
+                }
+                *f = fs;
+                *tq = ts;
+            }
+            progress[b].gathers.fetch_add(1, Ordering::SeqCst);
+            gather_nanos.fetch_add(clock.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        };
+        let clock = Instant::now();
+        if pairs_all.len() < 2 * PARALLEL_MIN {
+            (0..bands.items).for_each(item);
+        } else {
+            team.for_each(bands.items, item);
         }
+        // The pipeline's time, shared between the two stages as their
+        // items' times were.
+        let spent = clock.elapsed();
+        let (pn, gn) = (
+            pair_nanos.into_inner() as f64,
+            gather_nanos.into_inner() as f64,
+        );
+        let pair_share = if pn + gn > 0.0 { pn / (pn + gn) } else { 1.0 };
+        let pair_time = spent.mul_f64(pair_share);
+        let gather_time = spent - pair_time;
         w.particles.force = force_out;
         w.particles.torque = torque_out;
         let clock = Instant::now();
@@ -1264,18 +1498,22 @@ mod tests {
 
     /// The banded schedule with its ring of slots gives the same bits as
     /// one pass over all pairs and then all particles: a flowing block
-    /// (rebuilt, dense then sparse) stepped in bands of 1024 pairs and in
-    /// one band.
+    /// (rebuilt, dense then sparse) stepped in bands of 1024 pairs, on
+    /// one, two and three threads, and in one band on one thread.
     #[test]
     fn bands_and_slot_ring_change_no_bit() {
         let cfg = BenchConfig::for_particles(Dimension::Three, 3000, true);
-        let run = |band_pairs: usize| {
+        let run = |band_pairs: usize, threads: usize| {
             let mut w = cfg.world::<Dim3>().unwrap();
             let mut stepper = Stepper::new();
             stepper.set_band_pairs(band_pairs);
             let (mut banded, mut modes) = (0, [false; 2]);
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
             for _ in 0..700 {
-                stepper.step(&mut w).unwrap();
+                pool.install(|| stepper.step(&mut w)).unwrap();
                 let b = &stepper.bands;
                 if b.ends.len() > 1 {
                     assert!(
@@ -1289,13 +1527,17 @@ mod tests {
             }
             (w.state_digest(), banded, modes, w.neighbours.rebuilds)
         };
-        let (one, one_banded, _, _) = run(1 << 40);
-        let (bands, banded, modes, rebuilds) = run(TASK_PAIRS);
-        assert_eq!(one_banded, 0);
-        assert_eq!(banded, 700, "every step ran in bands");
-        assert_eq!(modes, [true, true], "in both pair modes");
-        assert!(rebuilds > 1, "across rebuilds: {rebuilds}");
-        assert_eq!(bands, one);
+        let (one, one_banded, _, _) = run(1 << 40, 1);
+        // The band pipeline on one thread, and on two and three, where its
+        // items wait for one another.
+        for threads in [1, 2, 3] {
+            let (bands, banded, modes, rebuilds) = run(TASK_PAIRS, threads);
+            assert_eq!(one_banded, 0);
+            assert_eq!(banded, 700, "every step ran in bands");
+            assert_eq!(modes, [true, true], "in both pair modes");
+            assert!(rebuilds > 1, "across rebuilds: {rebuilds}");
+            assert_eq!(bands, one, "{threads} threads");
+        }
     }
 
     /// The packing of the histories changes no bit: a flowing block
