@@ -65,7 +65,7 @@ struct Shared {
     done: AtomicUsize,
     /// The current loop's body; read only by a member holding a claim of
     /// it, so never after the loop has returned.
-    job: AtomicJob,
+    job: JobCell,
     /// Items per claim in the current loop, and the item count.
     block: AtomicUsize,
     items: AtomicUsize,
@@ -77,16 +77,16 @@ struct Shared {
     wake: Condvar,
 }
 
-/// The job pointer, behind a lock-free cell (a fat pointer does not fit
-/// an atomic; it is written only while no claim of any loop is open).
-struct AtomicJob(std::cell::UnsafeCell<Option<Job>>);
+/// The job pointer, in a plain cell (a fat pointer does not fit an
+/// atomic): it is written only while no claim of any loop is open.
+struct JobCell(std::cell::UnsafeCell<Option<Job>>);
 
 // SAFETY: written by the caller only while no claim is open (before the
 // claim word of a new loop is published, with release ordering) and read
 // by members only while they hold a claim of that loop (after acquiring
 // the claim word).
-unsafe impl Sync for AtomicJob {}
-unsafe impl Send for AtomicJob {}
+unsafe impl Sync for JobCell {}
+unsafe impl Send for JobCell {}
 
 /// A team of `threads` threads: the caller of [`Team::for_each`] and
 /// `threads − 1` members of its own.
@@ -108,7 +108,7 @@ impl Team {
         let shared = Arc::new(Shared {
             claim: AtomicU64::new(claim_word(0, 0, 0)),
             done: AtomicUsize::new(0),
-            job: AtomicJob(std::cell::UnsafeCell::new(None)),
+            job: JobCell(std::cell::UnsafeCell::new(None)),
             block: AtomicUsize::new(1),
             items: AtomicUsize::new(0),
             panicked: AtomicBool::new(false),
@@ -408,14 +408,6 @@ impl<'a, T> SharedSlice<'a, T> {
             len: slice.len(),
             _life: PhantomData,
         }
-    }
-
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
     }
 
     /// Elements `range`, to write.

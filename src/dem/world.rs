@@ -351,6 +351,12 @@ fn same_body<D: Dim>(p: &Particles<D>) -> Option<Body> {
 /// (one per chunk left it mostly padding).
 const TASK_PAIRS: usize = REGION;
 
+/// The stepper's team, started with the current rayon pool's thread
+/// count at its first use.
+fn team_of(team: &mut Option<Team>) -> &Team {
+    team.get_or_insert_with(|| Team::new(rayon::current_num_threads()))
+}
+
 /// Wall candidates per item of the wall loop (a multiple of [`LANES`]).
 const WALL_ITEM: usize = 8 * LANES;
 
@@ -1022,9 +1028,7 @@ impl<D: Dim> Stepper<D> {
         let dt = w.dt;
         let inv_dt = 1.0 / dt;
         let clock = Instant::now();
-        let team = &*self
-            .team
-            .get_or_insert_with(|| Team::new(rayon::current_num_threads()));
+        let team = team_of(&mut self.team);
         if moved_on(team, w) {
             w.neighbours
                 .rebuild(&mut w.particles, &w.walls, t, &w.periodic);
@@ -1339,9 +1343,7 @@ impl<D: Dim> Stepper<D> {
     /// x(t+Δt) = x(t) + v(t+Δt/2)Δt, the same for spin; time advances.
     pub fn integrate(&mut self, w: &mut World<D>) -> Result<(), StepError> {
         let clock = Instant::now();
-        let team = &*self
-            .team
-            .get_or_insert_with(|| Team::new(rayon::current_num_threads()));
+        let team = team_of(&mut self.team);
         let dt = w.dt;
         let g = w.gravity;
         let periodic = w.periodic;
