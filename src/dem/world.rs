@@ -344,6 +344,44 @@ fn same_body<D: Dim>(p: &Particles<D>) -> Option<Body> {
     (all(&p.radius, radius) && all(&p.mass, mass)).then_some(Body { radius, mass })
 }
 
+/// The one material of every particle, if they share one.
+fn same_material<D: Dim>(p: &Particles<D>) -> Option<u32> {
+    match p.material.split_first() {
+        Some((&m, rest)) if rest.iter().all(|&o| o == m) => Some(m),
+        _ => None,
+    }
+}
+
+/// What the particles are made of, as the pair stage's shortcuts need it
+/// ([`same_material`], [`same_body`]), looked at once per generation of
+/// the lists rather than at every step (at 195,000 particles the two
+/// scans read 4 MB a step on one thread, while the other waited). Sizes,
+/// masses and materials change only with particles added or removed,
+/// which rebuild the lists.
+#[derive(Debug, Default)]
+struct Makeup {
+    generation: u64,
+    particles: usize,
+    material: Option<u32>,
+    body: Option<Body>,
+}
+
+impl Makeup {
+    /// Renewed if the lists or the particle count changed.
+    fn of<D: Dim>(&mut self, nl: &NeighbourList<D>, p: &Particles<D>) -> &Self {
+        if self.generation != nl.generation() || self.particles != p.len() {
+            *self = Makeup {
+                generation: nl.generation(),
+                particles: p.len(),
+                material: same_material(p),
+                body: same_body(p),
+            };
+        }
+        debug_assert!(self.material == same_material(p) && self.body == same_body(p));
+        self
+    }
+}
+
 /// Pairs per parallel task of the pair stage: one region of the
 /// histories (see [`crate::dem::pair_history`]). A task fills its batch
 /// across its chunks of [`LANES`] pairs, so that in a loose powder, with a
@@ -973,6 +1011,7 @@ pub struct Stepper<D: Dim> {
     bands: Bands,
     /// Each band's items done in the current step.
     progress: Vec<BandProgress>,
+    makeup: Makeup,
     wall_slots: Vec<WallSlot<D>>,
     /// The threads of the step's parallel loops (see [`Team`]), started
     /// at the first step with the current rayon pool's thread count.
@@ -989,6 +1028,7 @@ impl<D: Dim> Stepper<D> {
             touched: vec![],
             bands: Bands::default(),
             progress: vec![],
+            makeup: Makeup::default(),
             wall_slots: vec![],
             team: None,
             timings: StageTimings::default(),
@@ -1153,17 +1193,15 @@ impl<D: Dim> Stepper<D> {
 
         // One particle material (the common case): one set of pair
         // constants, looked up once rather than per pair.
-        let uniform = match p.material.split_first() {
-            Some((&m, rest)) if rest.iter().all(|&o| o == m) => {
-                Some(table.particle_particle(m as usize, m as usize))
-            }
-            _ => None,
-        };
+        let makeup = self.makeup.of(nl, p);
+        let uniform = makeup
+            .material
+            .map(|m| table.particle_particle(m as usize, m as usize));
         let batch_constants = uniform.filter(|pc| !pc.adhesive());
         // One size and density (a monodisperse powder; independent of the
         // materials): R* and m* are the same for every pair, formed once
         // per task rather than once per contact.
-        let body = same_body(p);
+        let body = makeup.body;
         if sparse {
             for word in &mut self.touched {
                 *word.get_mut() = 0;
