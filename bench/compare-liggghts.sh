@@ -20,10 +20,14 @@
 #
 # Each LIGGGHTS run is followed at once by the matching diefill run, so both
 # see much the same machine load; compare ratios from one run of this
-# script. The pair is run BENCH_REPEAT times over (LIGGGHTS, diefill,
-# LIGGGHTS, diefill, ...) and each code is credited with its best run, the
-# usual guard against a run slowed by other work on a shared machine (one
-# code's run alone moved by 15-35 % between runs minutes apart here). LIGGGHTS' figure is its "Loop time" (set-up excluded); diefill's
+# script. Each case is run in BENCH_REPEAT rounds, and each round runs the
+# pair for every process count in turn (1 process: LIGGGHTS, diefill; 2:
+# LIGGGHTS, diefill; then the next round), so that a slow spell of the
+# machine, which here lasts minutes, falls on both process counts rather
+# than on one. Each code is credited with its best run, the usual guard
+# against a run slowed by other work on a shared machine (one code's run
+# alone moved by 15-35 % between runs minutes apart here); the speed-up
+# table also gives each round's own 1 -> 2 figure. LIGGGHTS' figure is its "Loop time" (set-up excluded); diefill's
 # is its step loop (the first neighbour build is set-up, as in LIGGGHTS).
 # Peak memory is /usr/bin/time's maximum RSS for both codes (with mpirun:
 # the largest single process). The CPU share each run got (user + system
@@ -102,10 +106,11 @@ memory_check() {
     rm -f "$a" "$b"
 }
 
-# run_pair VARIANT SIDE STEPS PROCS [LIGGGHTS -var ARGS...] -- [diefill ARGS...]
-run_pair() {
-    local variant=$1 n=$2 steps=$3 np=$4
-    shift 4
+# run_set VARIANT SIDE STEPS [LIGGGHTS -var ARGS...] -- [diefill ARGS...]:
+# BENCH_REPEAT rounds, each with every process count of BENCH_PROCS.
+run_set() {
+    local variant=$1 n=$2 steps=$3
+    shift 3
     local lvars=()
     while [ $# -gt 0 ] && [ "$1" != "--" ]; do
         lvars+=("$1")
@@ -114,22 +119,26 @@ run_pair() {
     if [ $# -gt 0 ]; then shift; fi
     local input=$SETTLE_INPUT
     if [ "$variant" = flow ]; then input=$ROOT/bench/in.sc_flow; fi
-    local launcher=()
-    if [ "$np" -gt 1 ]; then launcher=(mpirun -np "$np"); fi
-    local tag=$variant-n$n-p$np load r run
+    local load r np run launcher
     load=$(cut -d' ' -f1 /proc/loadavg)
     for r in $(seq "$REPEAT"); do
-        run=$tag.r$r
-        log "$run: LIGGGHTS, $steps steps (load $(cut -d' ' -f1 /proc/loadavg))"
-        (cd "$OUT" && /usr/bin/time -v -o "$run.liggghts.time" \
-            "${launcher[@]}" liggghts -in "$input" -var n "$n" -var steps "$steps" \
-            -var thevery 1000000 "${lvars[@]}" -log none >"$run.liggghts.out" 2>&1)
-        log "$run: diefill"
-        /usr/bin/time -v -o "$OUT/$run.diefill.time" \
-            "$DIEFILL" bench --particles $((n * n * n)) --steps "$steps" --threads "$np" "$@" \
-            >"$OUT/$run.diefill.json" 2>"$OUT/$run.diefill.err"
+        for np in $PROCS; do
+            launcher=()
+            if [ "$np" -gt 1 ]; then launcher=(mpirun -np "$np"); fi
+            run=$variant-n$n-p$np.r$r
+            log "$run: LIGGGHTS, $steps steps (load $(cut -d' ' -f1 /proc/loadavg))"
+            (cd "$OUT" && /usr/bin/time -v -o "$run.liggghts.time" \
+                "${launcher[@]}" liggghts -in "$input" -var n "$n" -var steps "$steps" \
+                -var thevery 1000000 "${lvars[@]}" -log none >"$run.liggghts.out" 2>&1)
+            log "$run: diefill"
+            /usr/bin/time -v -o "$OUT/$run.diefill.time" \
+                "$DIEFILL" bench --particles $((n * n * n)) --steps "$steps" --threads "$np" "$@" \
+                >"$OUT/$run.diefill.json" 2>"$OUT/$run.diefill.err"
+        done
     done
-    printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$variant" "$n" "$steps" "$np" "$load" "$REPEAT" >>"$RESULTS"
+    for np in $PROCS; do
+        printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$variant" "$n" "$steps" "$np" "$load" "$REPEAT" >>"$RESULTS"
+    done
 }
 
 measure() {
@@ -155,20 +164,18 @@ measure() {
     log "two-copy memory check before: $mem_before (2.00 = no contention)"
     for n in $SIDES; do
         s=$(($(settle_steps "$n") / DIV))
-        for np in $PROCS; do run_pair settle "$n" "$s" "$np" --; done
+        run_set settle "$n" "$s" --
     done
     for n in $SIDES; do
         s=$(($(settle_steps "$n") / 2 / DIV))
-        for np in $PROCS; do run_pair flow "$n" "$s" "$np" -- --flow; done
+        run_set flow "$n" "$s" -- --flow
     done
     # The cost of a rebuild on the dense block (it never needs one): rebuild
     # every 20 steps (in.sc_settle's `nevery`/`ncheck` sensitivity option),
     # on the second lattice size given (37 by default).
     n=$(echo "$SIDES" | awk '{print ($2 != "") ? $2 : $1}')
     s=$((2000 / DIV))
-    for np in $PROCS; do
-        run_pair rebuild20 "$n" "$s" "$np" -var nevery 20 -var ncheck no -- --rebuild-every 20
-    done
+    run_set rebuild20 "$n" "$s" -var nevery 20 -var ncheck no -- --rebuild-every 20
     after=$(cpu_check)
     log "two-CPU check after: $after"
     echo "$before $after" >"$OUT/cpu_check"
@@ -271,12 +278,18 @@ by = {(r["variant"], r["N"], r["np"]): r for r in rows}
 scaling = [(k, by[(k[0], k[1], 2)]) for k in by if k[2] == 1 and (k[0], k[1], 2) in by]
 if scaling:
     print()
-    print("| benchmark | N | LIGGGHTS speed-up 1 → 2 | diefill speed-up 1 → 2 |")
-    print("|---|---:|---:|---:|")
+    print("Speed-up 1 → 2 from each code's best runs, and each round's own (its 2-process "
+          "run over its 1-process run, the two minutes apart at most).")
+    print()
+    print("| benchmark | N | LIGGGHTS speed-up 1 → 2 | diefill speed-up 1 → 2 "
+          "| LIGGGHTS by round | diefill by round |")
+    print("|---|---:|---:|---:|---|---|")
+    rounds = lambda a, b: " / ".join(f"{y/x:.2f}" for x, y in zip(a, b))
     for k, two in scaling:
         one = by[k]
         print(f"| {names[k[0]]} | {k[1]:,} | {two['l_rate']/one['l_rate']:.2f} "
-              f"| {two['d_rate']/one['d_rate']:.2f} |")
+              f"| {two['d_rate']/one['d_rate']:.2f} | {rounds(one['l_all'], two['l_all'])} "
+              f"| {rounds(one['d_all'], two['d_all'])} |")
 
 print()
 print("diefill time per stage (seconds, share of the step loop):")
