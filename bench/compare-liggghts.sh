@@ -292,9 +292,10 @@ if scaling:
               f"| {rounds(one['d_all'], two['d_all'])} |")
 
 print()
-print("diefill time per stage (seconds, share of the step loop):")
+print("diefill time per stage (seconds, share of the step loop; in vacuum the gather moves each "
+      "particle once summed, so its time holds the integration's):")
 print()
-print("| benchmark | N | threads | neighbour | pair forces | wall forces | gather | integrate | loop s |")
+print("| benchmark | N | threads | neighbour | pair forces | wall forces | gather and move | integrate (own pass) | loop s |")
 print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
 for r in rows:
     st = r["stages"]

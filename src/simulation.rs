@@ -580,8 +580,7 @@ impl<D: Dim + AnyDim> Driver<D> {
                         break;
                     }
                 }
-                self.stepper.compute_forces(&mut self.world);
-                self.integrate(&bar)?;
+                self.forces_and_move(&bar)?;
                 if step.is_multiple_of(256) {
                     bar.set_position(step);
                 }
@@ -656,6 +655,22 @@ impl<D: Dim + AnyDim> Driver<D> {
                 return Ok(out);
             }
             first = false;
+            // A step in vacuum that nothing looks at between its forces and
+            // its move is one pipeline (the same bits, see
+            // `Stepper::forces_and_move`).
+            let looked_at = step >= total_steps
+                || (!self.case.output.trace.is_empty() && step.is_multiple_of(trace_steps))
+                || (self.case.die.is_some()
+                    && self.die.is_some()
+                    && step.is_multiple_of(sample_steps))
+                || (frames.is_some() && frame_steps.is_some_and(|k| step.is_multiple_of(k)));
+            if self.world.gas.is_none() && !looked_at {
+                if step.is_multiple_of(256) {
+                    bar.set_position(step);
+                }
+                self.forces_and_move(&bar)?;
+                continue;
+            }
             self.stepper.compute_forces(&mut self.world);
             if let Some(rep) = self.stepper.couple_gas(&mut self.world) {
                 let gw = &mut self.obs.gas_window;
@@ -849,7 +864,23 @@ impl<D: Dim + AnyDim> Driver<D> {
     }
 
     fn integrate(&mut self, bar: &indicatif::ProgressBar) -> Result<(), RunError> {
-        if let Err(e) = self.stepper.integrate(&mut self.world) {
+        let r = self.stepper.integrate(&mut self.world);
+        self.stepped(r, bar)
+    }
+
+    /// The forces and the move of one step with nothing between them.
+    fn forces_and_move(&mut self, bar: &indicatif::ProgressBar) -> Result<(), RunError> {
+        let r = self.stepper.forces_and_move(&mut self.world);
+        self.stepped(r, bar)
+    }
+
+    /// A step's end: its error, if any, logged and returned.
+    fn stepped(
+        &mut self,
+        r: Result<(), StepError>,
+        bar: &indicatif::ProgressBar,
+    ) -> Result<(), RunError> {
+        if let Err(e) = r {
             self.log.line(&format!("error: {e}"))?;
             bar.abandon();
             return Err(e.into());

@@ -436,6 +436,74 @@ impl<'a, T> SharedSlice<'a, T> {
     }
 }
 
+impl<'a, T> SharedSlice<'a, T> {
+    /// The whole slice, to read by index (see [`Column`]).
+    ///
+    /// # Safety
+    /// While the column lives, no thread writes an element read through
+    /// it.
+    pub unsafe fn column(&self) -> Column<'a, T> {
+        Column {
+            ptr: self.ptr,
+            len: self.len,
+            _life: PhantomData,
+        }
+    }
+}
+
+/// A slice to read by index while other parts of it are written: what a
+/// pair task reads of the particles, which the step's pipeline moves band
+/// by band meanwhile (see [`crate::dem::world`]). No reference to the
+/// whole slice exists, only to each element read, and the schedule keeps
+/// the elements read apart from those written. Reads are bounds-checked.
+pub struct Column<'a, T> {
+    ptr: *const T,
+    len: usize,
+    _life: PhantomData<&'a [T]>,
+}
+
+impl<T> Clone for Column<'_, T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T> Copy for Column<'_, T> {}
+
+// SAFETY: a column only reads, and its creator keeps writes elsewhere.
+unsafe impl<T: Sync> Sync for Column<'_, T> {}
+unsafe impl<T: Sync> Send for Column<'_, T> {}
+
+impl<'a, T> Column<'a, T> {
+    /// A slice borrowed whole, which nothing writes meanwhile.
+    pub fn of(slice: &'a [T]) -> Self {
+        Column {
+            ptr: slice.as_ptr(),
+            len: slice.len(),
+            _life: PhantomData,
+        }
+    }
+
+    /// The first `n` elements (so that columns and slices cut to one
+    /// length share their bounds checks).
+    #[inline(always)]
+    pub fn prefix(self, n: usize) -> Self {
+        assert!(n <= self.len);
+        Column { len: n, ..self }
+    }
+}
+
+impl<T> std::ops::Index<usize> for Column<'_, T> {
+    type Output = T;
+    #[inline(always)]
+    fn index(&self, i: usize) -> &T {
+        assert!(i < self.len);
+        // SAFETY: in bounds; unwritten by the contract of the column's
+        // creator.
+        unsafe { &*self.ptr.add(i) }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -31,7 +31,7 @@ use crate::dem::material::{PairConstants, PairTable};
 use crate::dem::neighbour::{NeighbourList, Pair, reserve_total};
 use crate::dem::pair_history::{Cursor, REGION, stored};
 use crate::dem::particles::Particles;
-use crate::dem::team::{ChunksMut, SharedSlice, Team};
+use crate::dem::team::{ChunksMut, Column, SharedSlice, Team};
 use crate::dem::timestep::case_rayleigh_step;
 use crate::geometry::periodic::{PeriodicAxis, separation};
 use crate::geometry::wall::Wall;
@@ -231,7 +231,10 @@ impl<D: Dim> World<D> {
 
 /// Wall-clock time spent in each stage. The pair stage and the gather
 /// run as one pipeline (see [`Stepper::compute_forces`]); its time is
-/// shared between them as their items' own times were.
+/// shared between them as their items' own times were. In vacuum, stepped
+/// by [`Stepper::step`] or [`Stepper::forces_and_move`], the gather moves
+/// each particle as soon as it is summed: `gather` then holds the
+/// integration too, and `integrate` only the integration's own passes.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct StageTimings {
     pub neighbour: Duration,
@@ -281,6 +284,7 @@ struct WallSlot<D: Dim> {
 #[inline]
 fn pair_kinematics<D: Dim>(
     p: &Particles<D>,
+    m: &Motion<'_, D>,
     i: usize,
     j: usize,
     d: D::V,
@@ -294,8 +298,8 @@ fn pair_kinematics<D: Dim>(
     let half_overlap = 0.5 * overlap;
     let n = d * (1.0 / dist);
     let (li, lj) = (ri - half_overlap, rj - half_overlap);
-    let vci = p.vel[i] + D::cross_av(p.omega[i], n * li);
-    let vcj = p.vel[j] + D::cross_av(p.omega[j], n * (-lj));
+    let vci = m.vel[i] + D::cross_av(m.omega[i], n * li);
+    let vcj = m.vel[j] + D::cross_av(m.omega[j], n * (-lj));
     let vrel = vci - vcj;
     let vt = vrel - n * vrel.dot(n);
     let (mi, mj) = (p.mass[i], p.mass[j]);
@@ -310,6 +314,87 @@ fn pair_kinematics<D: Dim>(
         m_star: mi * mj * reach * inv,
         dt,
         inv_dt,
+    }
+}
+
+/// The moving part of the particles' state, as the pair stage reads it:
+/// in vacuum the step's pipeline moves each band's particles right after
+/// their sums, while the pairs of later bands, which never read them, are
+/// evaluated (see [`Stepper::forces_and_move`]).
+struct Motion<'a, D: Dim> {
+    pos: Column<'a, D::V>,
+    vel: Column<'a, D::V>,
+    omega: Column<'a, D::A>,
+}
+
+impl<D: Dim> Clone for Motion<'_, D> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<D: Dim> Copy for Motion<'_, D> {}
+
+impl<'a, D: Dim> Motion<'a, D> {
+    /// Of particles that nothing moves meanwhile.
+    #[cfg(test)]
+    fn of(p: &'a Particles<D>) -> Self {
+        Motion {
+            pos: Column::of(&p.pos),
+            vel: Column::of(&p.vel),
+            omega: Column::of(&p.omega),
+        }
+    }
+
+    /// The first `n` particles'.
+    #[inline(always)]
+    fn prefix(self, n: usize) -> Self {
+        Motion {
+            pos: self.pos.prefix(n),
+            vel: self.vel.prefix(n),
+            omega: self.omega.prefix(n),
+        }
+    }
+}
+
+/// Stage 6's update of one particle, the leapfrog
+/// v(t+Δt/2) = v(t−Δt/2) + a(t)Δt, x(t+Δt) = x(t) + v(t+Δt/2)Δt and the
+/// same for spin: one code for the integration's own pass and for the
+/// pipeline's, so that both give the same bits.
+#[derive(Debug, Clone, Copy)]
+struct Leapfrog<D: Dim> {
+    dt: f64,
+    gravity: D::V,
+    periodic: Option<PeriodicAxis>,
+}
+
+impl<D: Dim> Leapfrog<D> {
+    fn of(w: &World<D>) -> Self {
+        Leapfrog {
+            dt: w.dt,
+            gravity: w.gravity,
+            periodic: w.periodic,
+        }
+    }
+
+    /// Move one particle by force `f` and torque `tq` (with its inverse
+    /// mass and inertia); true if its position or velocity is then not
+    /// finite.
+    #[inline(always)]
+    fn update(
+        &self,
+        (v, x, om): (&mut D::V, &mut D::V, &mut D::A),
+        (f, tq): (D::V, D::A),
+        (im, ii): (f64, f64),
+    ) -> bool {
+        let (dt, g) = (self.dt, self.gravity);
+        *v += f * (im * dt) + g * dt;
+        *x += *v * dt;
+        *om += tq * (ii * dt);
+        if let Some(per) = &self.periodic {
+            per.wrap(x);
+        }
+        !(x.is_finite() && v.is_finite())
     }
 }
 
@@ -599,7 +684,11 @@ impl Bands {
             earliest: earliest as u32,
             guard: 0,
         };
-        while end < n_pairs && n_pairs >= 2 * size {
+        // The bands rest on the pairs' order by lower index (a rebuild's
+        // order): a list in another order is one band, summed and moved
+        // only once all its pairs are done.
+        let in_order = (1..n_pairs).all(|k| lower(k - 1) <= lower(k));
+        while in_order && end < n_pairs && n_pairs >= 2 * size {
             end = (end + size).min(n_pairs);
             let upto = if end == n_pairs {
                 particles
@@ -787,9 +876,10 @@ struct PairStage<'a, D: Dim> {
 impl<D: Dim> PairStage<'_, D> {
     /// One task: the pairs of one region, their records (updated in place
     /// through a [`Cursor`]), slots and live words, in the sparse mode or
-    /// not (`SPARSE`, a constant so that it is not tested per pair).
+    /// not (`SPARSE`, a constant so that it is not tested per pair), with
+    /// the particles' moving state read through `motion`.
     #[inline(always)]
-    fn task<const SPARSE: bool>(&self, args: TaskArgs<'_, D>) {
+    fn task<const SPARSE: bool>(&self, motion: Motion<'_, D>, args: TaskArgs<'_, D>) {
         let (batch, pairs, records, slots, live) = args;
         let sparse = SPARSE;
         let (p, periodic, body) = (self.p, self.periodic, self.body);
@@ -800,14 +890,10 @@ impl<D: Dim> PairStage<'_, D> {
         // reloaded and checked again after each store).
         let m = pairs.len();
         let (records, slots) = (&mut records[..m], &mut slots[..m]);
-        let n = p.pos.len();
-        let (pos, vel, omega, radius, mass) = (
-            &p.pos[..n],
-            &p.vel[..n],
-            &p.omega[..n],
-            &p.radius[..n],
-            &p.mass[..n],
-        );
+        let n = p.radius.len();
+        let (radius, mass) = (&p.radius[..n], &p.mass[..n]);
+        let motion = motion.prefix(n);
+        let Motion { pos, vel, omega } = motion;
         let fresh = ContactHistory::<D::V>::default();
         let old = stored(live);
         let mut cursor = Cursor::new(m, old);
@@ -878,7 +964,7 @@ impl<D: Dim> PairStage<'_, D> {
                         .particle_particle(p.material[i] as usize, p.material[j] as usize),
                 };
                 if pc.adhesive() {
-                    let kin = pair_kinematics::<D>(p, i, j, d, dt, inv_dt);
+                    let kin = pair_kinematics::<D>(p, &motion, i, j, d, dt, inv_dt);
                     let mut h = *h;
                     let cf = evaluate(&kin, pc, &mut h);
                     // Ahead of the batch's pending records (only with
@@ -1064,6 +1150,31 @@ impl<D: Dim> Stepper<D> {
     /// same as in one pass over all pairs and then all particles, so the
     /// bits do not depend on the bands, their order or the threads.
     pub fn compute_forces(&mut self, w: &mut World<D>) {
+        self.forces(w, None);
+    }
+
+    /// Stages 1–4 and 6 with nothing between them (no gas coupling, no
+    /// observer): the same bits as [`compute_forces`](Self::compute_forces)
+    /// then [`integrate`](Self::integrate). In vacuum as one pipeline:
+    /// the gather moves each particle as soon as it has summed its force,
+    /// which is then still in registers (no pair of a later band reads a
+    /// particle of an earlier one, see [`Bands`]), instead of in a pass of
+    /// its own over every particle, which at 195,000 particles streams
+    /// 40 MB a step from memory. With gas, the two stages one after the
+    /// other.
+    pub fn forces_and_move(&mut self, w: &mut World<D>) -> Result<(), StepError> {
+        if w.gas.is_some() {
+            self.compute_forces(w);
+            return self.integrate(w);
+        }
+        let bad = self.forces(w, Some(Leapfrog::of(w)));
+        self.moved(w, bad)
+    }
+
+    /// The pipeline of stages 1–4, with `step` also stage 6's move (in
+    /// vacuum: the fluid force is not added); returns whether a moved
+    /// particle's state is then not finite.
+    fn forces(&mut self, w: &mut World<D>, step: Option<Leapfrog<D>>) -> bool {
         let t = w.time;
         let dt = w.dt;
         let inv_dt = 1.0 / dt;
@@ -1191,6 +1302,14 @@ impl<D: Dim> Stepper<D> {
         let c2 = Instant::now();
         self.timings.wall_forces += c2 - c1;
 
+        // The moving state too (no copy), so that the pipeline may move
+        // each band's particles while later bands' pair tasks read theirs.
+        let mut pos_all = std::mem::take(&mut w.particles.pos);
+        let mut vel_all = std::mem::take(&mut w.particles.vel);
+        let mut omega_all = std::mem::take(&mut w.particles.omega);
+        let p = &w.particles;
+        let owned = p.owned;
+
         // One particle material (the common case): one set of pair
         // constants, looked up once rather than per pair.
         let makeup = self.makeup.of(nl, p);
@@ -1241,6 +1360,24 @@ impl<D: Dim> Stepper<D> {
         let slots = SharedSlice::new(&mut self.pair_slots[..]);
         let forces = SharedSlice::new(&mut force_out[..]);
         let torques = SharedSlice::new(&mut torque_out[..]);
+        let (pos, vel, omega) = (
+            SharedSlice::new(&mut pos_all[..]),
+            SharedSlice::new(&mut vel_all[..]),
+            SharedSlice::new(&mut omega_all[..]),
+        );
+        // SAFETY: a pair task reads the particles of its band's pairs,
+        // which all lie at or after the band's first particle (`Bands`),
+        // while the sums that run meanwhile, of earlier bands, move only
+        // particles before it; the sums of its own band and later ones
+        // wait for it. Without `step`, nothing writes them.
+        let motion = unsafe {
+            Motion {
+                pos: pos.column(),
+                vel: vel.column(),
+                omega: omega.column(),
+            }
+        };
+        let any_bad = AtomicBool::new(false);
         // The items, claimed in the order of `Bands::segments`: band 0's
         // pair tasks, band 1's, band 0's sums, band 2's pair tasks, band
         // 1's sums, … A band's sums wait until the pairs of every band up
@@ -1288,9 +1425,9 @@ impl<D: Dim> Stepper<D> {
                 with_batch(batch_constants, body, |batch| {
                     let args = (batch, &pairs_all[from..to], records, slots, live);
                     if sparse {
-                        stage.task::<true>(args);
+                        stage.task::<true>(motion, args);
                     } else {
-                        stage.task::<false>(args);
+                        stage.task::<false>(motion, args);
                     }
                 });
                 progress[b].pairs.fetch_add(1, Ordering::SeqCst);
@@ -1322,6 +1459,22 @@ impl<D: Dim> Stepper<D> {
             let radius = &radius[base..base + len];
             let adj_offsets = &adj_offsets[base..=base + len];
             let wall_offsets = &wall_offsets[base..=base + len];
+            // With `step`, each particle is moved as soon as it is summed.
+            let run = base..(base + len).min(owned).max(base);
+            // SAFETY: every pair of these particles is done (`ready`) and
+            // no later item reads them (see `motion`): this item alone
+            // touches them now.
+            let mut moving = step.as_ref().map(|step| unsafe {
+                (
+                    step,
+                    vel.range_mut(run.clone()),
+                    pos.range_mut(run.clone()),
+                    omega.range_mut(run.clone()),
+                    &p.inv_mass[run.clone()],
+                    &p.inv_inertia[run.clone()],
+                )
+            });
+            let mut bad = false;
             for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
                 let entries = &adjacency[adj_offsets[k] as usize..adj_offsets[k + 1] as usize];
                 // SAFETY: the pairs of these particles are all in bands up
@@ -1347,9 +1500,21 @@ impl<D: Dim> Stepper<D> {
                 }
                 *f = fs;
                 *tq = ts;
+                if let Some((step, vel, pos, omega, inv_mass, inv_inertia)) = &mut moving
+                    && k < vel.len()
+                {
+                    bad |= step.update(
+                        (&mut vel[k], &mut pos[k], &mut omega[k]),
+                        (fs, ts),
+                        (inv_mass[k], inv_inertia[k]),
+                    );
+                }
             }
-            progress[b].gathers.fetch_add(1, Ordering::SeqCst);
+            if bad {
+                any_bad.store(true, Ordering::Relaxed);
+            }
             gather_nanos.fetch_add(clock.elapsed().as_nanos() as u64, Ordering::Relaxed);
+            progress[b].gathers.fetch_add(1, Ordering::SeqCst);
         };
         let clock = Instant::now();
         if pairs_all.len() < 2 * PARALLEL_MIN {
@@ -1367,14 +1532,16 @@ impl<D: Dim> Stepper<D> {
         let pair_share = if pn + gn > 0.0 { pn / (pn + gn) } else { 1.0 };
         let pair_time = spent.mul_f64(pair_share);
         let gather_time = spent - pair_time;
-        w.particles.force = force_out;
-        w.particles.torque = torque_out;
+        let p = &mut w.particles;
+        (p.force, p.torque) = (force_out, torque_out);
+        (p.pos, p.vel, p.omega) = (pos_all, vel_all, omega_all);
         let clock = Instant::now();
         // The next step's mode, from this step's share of touching pairs.
         let live = nl.pair_hist.count();
         self.sparse = self.forced_mode.unwrap_or(live * 8 < nl.pairs.len());
         self.timings.pair_forces += pair_time;
         self.timings.gather += gather_time + clock.elapsed();
+        any_bad.into_inner()
     }
 
     /// Stage 6: leapfrog update v(t+Δt/2) = v(t−Δt/2) + a(t)Δt,
@@ -1382,24 +1549,12 @@ impl<D: Dim> Stepper<D> {
     pub fn integrate(&mut self, w: &mut World<D>) -> Result<(), StepError> {
         let clock = Instant::now();
         let team = team_of(&mut self.team);
-        let dt = w.dt;
-        let g = w.gravity;
-        let periodic = w.periodic;
+        let step = Leapfrog::of(w);
         // In vacuum the fluid force is zero throughout: it is not read (one
         // stream fewer in a stage that is bound by memory traffic).
         let gas = w.gas.is_some();
         let p = &mut w.particles;
         let owned = p.owned;
-        let update =
-            |v: &mut D::V, x: &mut D::V, om: &mut D::A, f: D::V, tq: D::A, im: f64, ii: f64| {
-                *v += f * (im * dt) + g * dt;
-                *x += *v * dt;
-                *om += tq * (ii * dt);
-                if let Some(per) = &periodic {
-                    per.wrap(x);
-                }
-                !(x.is_finite() && v.is_finite())
-            };
         let (vel, pos, omega) = (
             &mut p.vel[..owned],
             &mut p.pos[..owned],
@@ -1432,14 +1587,10 @@ impl<D: Dim> Stepper<D> {
                         Some(ff) => force[k] + ff[k],
                         None => force[k],
                     };
-                    bad |= update(
-                        &mut vel[k],
-                        &mut pos[k],
-                        &mut omega[k],
-                        f,
-                        torque[k],
-                        inv_mass[k],
-                        inv_inertia[k],
+                    bad |= step.update(
+                        (&mut vel[k], &mut pos[k], &mut omega[k]),
+                        (f, torque[k]),
+                        (inv_mass[k], inv_inertia[k]),
                     );
                 }
                 if bad {
@@ -1447,14 +1598,19 @@ impl<D: Dim> Stepper<D> {
                 }
             },
         );
-        let any_bad = any_bad.into_inner();
-        w.time = (w.step + 1) as f64 * dt;
-        w.step += 1;
         self.timings.integrate += clock.elapsed();
-        // The offender with the lowest id (whatever the storage order),
-        // looked for only when there is one.
+        self.moved(w, any_bad.into_inner())
+    }
+
+    /// The end of stage 6: time advances; an error names the particle
+    /// with the lowest id (whatever the storage order) whose state is not
+    /// finite, looked for only when `any_bad`.
+    fn moved(&mut self, w: &mut World<D>, any_bad: bool) -> Result<(), StepError> {
+        w.time = (w.step + 1) as f64 * w.dt;
+        w.step += 1;
+        let p = &w.particles;
         let bad = if any_bad {
-            (0..owned)
+            (0..p.owned)
                 .filter(|&i| !(p.pos[i].is_finite() && p.vel[i].is_finite()))
                 .map(|i| p.id[i])
                 .min()
@@ -1482,8 +1638,12 @@ impl<D: Dim> Stepper<D> {
         rep
     }
 
-    /// One full step.
+    /// One full step: in vacuum as one pipeline
+    /// ([`forces_and_move`](Self::forces_and_move)).
     pub fn step(&mut self, w: &mut World<D>) -> Result<(), StepError> {
+        if w.gas.is_none() {
+            return self.forces_and_move(w);
+        }
         self.compute_forces(w);
         self.couple_gas(w);
         self.integrate(w)
@@ -1537,13 +1697,14 @@ mod tests {
     }
 
     /// The banded schedule with its ring of slots gives the same bits as
-    /// one pass over all pairs and then all particles: a flowing block
-    /// (rebuilt, dense then sparse) stepped in bands of 1024 pairs, on
-    /// one, two and three threads, and in one band on one thread.
+    /// one pass over all pairs, then all particles, then the move: a
+    /// flowing block (rebuilt, dense then sparse) stepped in bands of 1024
+    /// pairs, on one, two and three threads, with the particles moved in
+    /// the pipeline and not, and in one band on one thread, moved after.
     #[test]
     fn bands_and_slot_ring_change_no_bit() {
         let cfg = BenchConfig::for_particles(Dimension::Three, 3000, true);
-        let run = |band_pairs: usize, threads: usize| {
+        let run = |band_pairs: usize, threads: usize, fused: bool| {
             let mut w = cfg.world::<Dim3>().unwrap();
             let mut stepper = Stepper::new();
             stepper.set_band_pairs(band_pairs);
@@ -1553,7 +1714,15 @@ mod tests {
                 .build()
                 .unwrap();
             for _ in 0..700 {
-                pool.install(|| stepper.step(&mut w)).unwrap();
+                pool.install(|| {
+                    if fused {
+                        stepper.step(&mut w)
+                    } else {
+                        stepper.compute_forces(&mut w);
+                        stepper.integrate(&mut w)
+                    }
+                })
+                .unwrap();
                 let b = &stepper.bands;
                 if b.ends.len() > 1 {
                     assert!(
@@ -1567,17 +1736,60 @@ mod tests {
             }
             (w.state_digest(), banded, modes, w.neighbours.rebuilds)
         };
-        let (one, one_banded, _, _) = run(1 << 40, 1);
+        let (one, one_banded, _, _) = run(1 << 40, 1, false);
         // The band pipeline on one thread, and on two and three, where its
-        // items wait for one another.
+        // items wait for one another, with the particles moved in it
+        // (`step` in vacuum) and in a pass of their own.
         for threads in [1, 2, 3] {
-            let (bands, banded, modes, rebuilds) = run(TASK_PAIRS, threads);
-            assert_eq!(one_banded, 0);
-            assert_eq!(banded, 700, "every step ran in bands");
-            assert_eq!(modes, [true, true], "in both pair modes");
-            assert!(rebuilds > 1, "across rebuilds: {rebuilds}");
-            assert_eq!(bands, one, "{threads} threads");
+            for fused in [true, false] {
+                let (bands, banded, modes, rebuilds) = run(TASK_PAIRS, threads, fused);
+                assert_eq!(one_banded, 0);
+                assert_eq!(banded, 700, "every step ran in bands");
+                assert_eq!(modes, [true, true], "in both pair modes");
+                assert!(rebuilds > 1, "across rebuilds: {rebuilds}");
+                assert_eq!(
+                    bands, one,
+                    "{threads} threads, moved in the pipeline: {fused}"
+                );
+            }
         }
+    }
+
+    /// A particle whose state is not finite after a step is named, the
+    /// one with the lowest id, the same whether the particles are moved
+    /// in the force pipeline or in a pass of their own.
+    #[test]
+    fn a_non_finite_particle_is_named() {
+        let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
+        let named = |fused: bool| {
+            let mut w = cfg.world::<Dim3>().unwrap();
+            let mut stepper = Stepper::new();
+            stepper.step(&mut w).unwrap();
+            // Two particles far apart in storage (their neighbours' forces
+            // turn non-finite with them).
+            let n = w.particles.len();
+            w.particles.vel[10].x = f64::NAN;
+            w.particles.vel[n - 10].y = f64::INFINITY;
+            let got = if fused {
+                stepper.forces_and_move(&mut w)
+            } else {
+                stepper.compute_forces(&mut w);
+                stepper.integrate(&mut w)
+            };
+            let Err(StepError::NonFinite { id, step, .. }) = got else {
+                panic!("fused: {fused}: {got:?}");
+            };
+            assert_eq!(step, 2);
+            let p = &w.particles;
+            let bad: Vec<u64> = (0..n)
+                .filter(|&i| !(p.pos[i].is_finite() && p.vel[i].is_finite()))
+                .map(|i| p.id[i])
+                .collect();
+            assert!(bad.len() >= 2, "{bad:?}");
+            assert_eq!(Some(&id), bad.iter().min(), "fused: {fused}");
+            (id, w.state_digest())
+        };
+        assert_eq!(named(true), named(false));
     }
 
     /// The packing of the histories changes no bit: a flowing block
@@ -1669,7 +1881,7 @@ mod tests {
                 for (q, h) in nl.pairs.iter().zip(want.iter_mut()) {
                     let (i, j) = (q.first as usize, q.second as usize);
                     let d = separation(&w.periodic, p.pos[i], p.pos[j]);
-                    let kin = pair_kinematics::<Dim3>(p, i, j, d, dt, inv_dt);
+                    let kin = pair_kinematics::<Dim3>(p, &Motion::of(p), i, j, d, dt, inv_dt);
                     let pc = w
                         .table
                         .particle_particle(p.material[i] as usize, p.material[j] as usize);
@@ -1751,7 +1963,7 @@ mod tests {
                         let q = &pairs[l];
                         let (i, j) = (q.first as usize, q.second as usize);
                         let d = separation(&w.periodic, p.pos[i], p.pos[j]);
-                        let kin = pair_kinematics::<Dim3>(p, i, j, d, dt, inv_dt);
+                        let kin = pair_kinematics::<Dim3>(p, &Motion::of(p), i, j, d, dt, inv_dt);
                         let pc = w.table.particle_particle(0, 0);
                         let mut want = hist[l];
                         let cf = evaluate(&kin, pc, &mut want);
