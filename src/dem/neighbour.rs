@@ -73,6 +73,23 @@ pub type AdjEntry = u32;
 #[derive(Debug)]
 pub struct Generation(u64);
 
+/// Half the skin, squared, and the periodic axis: whether a particle moved
+/// more than half the skin from where it was at the last rebuild.
+#[derive(Debug, Clone, Copy)]
+pub struct Reach {
+    half2: f64,
+    periodic: Option<PeriodicAxis>,
+}
+
+impl Reach {
+    /// From `r` (its place at the rebuild) to `x` (a NaN never passes, as
+    /// the step reports it anyway).
+    #[inline(always)]
+    pub fn passed<V: Vector>(&self, r: V, x: V) -> bool {
+        separation(&self.periodic, r, x).length_squared() > self.half2
+    }
+}
+
 impl Generation {
     fn fresh() -> Self {
         use std::sync::atomic::{AtomicU64, Ordering};
@@ -333,7 +350,9 @@ pub struct NeighbourList<D: Dim> {
     pub adjacency: Vec<AdjEntry>,
     /// CSR offsets into `walls` (sorted by particle), one row per particle.
     pub wall_offsets: Vec<u32>,
-    ref_pos: Vec<D::V>,
+    /// Where each particle was at the last rebuild (read by the stepper's
+    /// move, which tests each particle as it moves it, see [`Reach`]).
+    pub(crate) ref_pos: Vec<D::V>,
     ref_wall_disp: Vec<D::V>,
     pub built: bool,
     pub rebuilds: u64,
@@ -436,11 +455,20 @@ impl<D: Dim> NeighbourList<D> {
         range: std::ops::Range<usize>,
         periodic: &Option<PeriodicAxis>,
     ) -> bool {
-        let half2 = 0.25 * self.skin * self.skin;
+        let reach = self.reach(periodic);
         p.pos[range.clone()]
             .iter()
             .zip(&self.ref_pos[range])
-            .any(|(x, r)| separation(periodic, *r, *x).length_squared() > half2)
+            .any(|(x, r)| reach.passed(*r, *x))
+    }
+
+    /// The test of [`moved_past_half_skin`](Self::moved_past_half_skin)
+    /// for one particle at a time.
+    pub fn reach(&self, periodic: &Option<PeriodicAxis>) -> Reach {
+        Reach {
+            half2: 0.25 * self.skin * self.skin,
+            periodic: *periodic,
+        }
     }
 
     /// Rebuild the candidate lists, carrying contact histories over.

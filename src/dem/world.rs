@@ -467,6 +467,28 @@ impl Makeup {
     }
 }
 
+/// What the last move found: whether a particle then lay more than half
+/// the skin from where it was at the last rebuild of lists `generation`,
+/// every particle tested as it was moved (in registers), so that the next
+/// step need not read every position again to decide on a rebuild (at
+/// 195,000 particles a pass over 9 MB that a second thread hardly
+/// shortens). It holds for the step count and particle count it names.
+#[derive(Debug, Clone, Copy)]
+struct Moves {
+    generation: u64,
+    step: u64,
+    particles: usize,
+    far: bool,
+}
+
+impl Moves {
+    fn holds<D: Dim>(&self, w: &World<D>) -> bool {
+        self.generation == w.neighbours.generation()
+            && self.step == w.step
+            && self.particles == w.particles.len()
+    }
+}
+
 /// Pairs per parallel task of the pair stage: one region of the
 /// histories (see [`crate::dem::pair_history`]). A task fills its batch
 /// across its chunks of [`LANES`] pairs, so that in a loose powder, with a
@@ -1098,6 +1120,10 @@ pub struct Stepper<D: Dim> {
     /// Each band's items done in the current step.
     progress: Vec<BandProgress>,
     makeup: Makeup,
+    /// What the last move found. Between steps the positions are the
+    /// stepper's: code that moves particles itself between two steps of
+    /// one stepper calls [`Stepper::forget_moves`].
+    moves: Option<Moves>,
     wall_slots: Vec<WallSlot<D>>,
     /// The threads of the step's parallel loops (see [`Team`]), started
     /// at the first step with the current rayon pool's thread count.
@@ -1115,6 +1141,7 @@ impl<D: Dim> Stepper<D> {
             bands: Bands::default(),
             progress: vec![],
             makeup: Makeup::default(),
+            moves: None,
             wall_slots: vec![],
             team: None,
             timings: StageTimings::default(),
@@ -1180,10 +1207,15 @@ impl<D: Dim> Stepper<D> {
         let inv_dt = 1.0 / dt;
         let clock = Instant::now();
         let team = team_of(&mut self.team);
-        if moved_on(team, w) {
+        let rebuild = match self.moves.take() {
+            Some(m) if m.holds(w) => m.far || w.neighbours.stale(&w.particles, &w.walls, t),
+            _ => moved_on(team, w),
+        };
+        if rebuild {
             w.neighbours
                 .rebuild(&mut w.particles, &w.walls, t, &w.periodic);
         }
+        let reach = w.neighbours.reach(&w.periodic);
         let nl = &mut w.neighbours;
         let lag = team.threads() > 1;
         if !self.bands.fits(nl, w.particles.len(), lag) {
@@ -1377,7 +1409,11 @@ impl<D: Dim> Stepper<D> {
                 omega: omega.column(),
             }
         };
-        let any_bad = AtomicBool::new(false);
+        let (any_bad, any_far) = (AtomicBool::new(false), AtomicBool::new(false));
+        // After this step's rebuild, if any: the lists are built, for every
+        // particle.
+        let ref_pos = &nl.ref_pos[..];
+        debug_assert_eq!(ref_pos.len(), p.len());
         // The items, claimed in the order of `Bands::segments`: band 0's
         // pair tasks, band 1's, band 0's sums, band 2's pair tasks, band
         // 1's sums, … A band's sums wait until the pairs of every band up
@@ -1470,11 +1506,11 @@ impl<D: Dim> Stepper<D> {
                     vel.range_mut(run.clone()),
                     pos.range_mut(run.clone()),
                     omega.range_mut(run.clone()),
-                    &p.inv_mass[run.clone()],
-                    &p.inv_inertia[run.clone()],
+                    (&p.inv_mass[run.clone()], &p.inv_inertia[run.clone()]),
+                    &ref_pos[run.clone()],
                 )
             });
-            let mut bad = false;
+            let (mut bad, mut far) = (false, false);
             for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
                 let entries = &adjacency[adj_offsets[k] as usize..adj_offsets[k + 1] as usize];
                 // SAFETY: the pairs of these particles are all in bands up
@@ -1500,7 +1536,7 @@ impl<D: Dim> Stepper<D> {
                 }
                 *f = fs;
                 *tq = ts;
-                if let Some((step, vel, pos, omega, inv_mass, inv_inertia)) = &mut moving
+                if let Some((step, vel, pos, omega, (inv_mass, inv_inertia), ref_pos)) = &mut moving
                     && k < vel.len()
                 {
                     bad |= step.update(
@@ -1508,10 +1544,14 @@ impl<D: Dim> Stepper<D> {
                         (fs, ts),
                         (inv_mass[k], inv_inertia[k]),
                     );
+                    far |= reach.passed(ref_pos[k], pos[k]);
                 }
             }
             if bad {
                 any_bad.store(true, Ordering::Relaxed);
+            }
+            if far {
+                any_far.store(true, Ordering::Relaxed);
             }
             gather_nanos.fetch_add(clock.elapsed().as_nanos() as u64, Ordering::Relaxed);
             progress[b].gathers.fetch_add(1, Ordering::SeqCst);
@@ -1532,6 +1572,14 @@ impl<D: Dim> Stepper<D> {
         let pair_share = if pn + gn > 0.0 { pn / (pn + gn) } else { 1.0 };
         let pair_time = spent.mul_f64(pair_share);
         let gather_time = spent - pair_time;
+        if step.is_some() {
+            self.moves = (owned == w.particles.len()).then(|| Moves {
+                generation: nl.generation(),
+                step: w.step + 1,
+                particles: owned,
+                far: any_far.into_inner(),
+            });
+        }
         let p = &mut w.particles;
         (p.force, p.torque) = (force_out, torque_out);
         (p.pos, p.vel, p.omega) = (pos_all, vel_all, omega_all);
@@ -1555,6 +1603,12 @@ impl<D: Dim> Stepper<D> {
         let gas = w.gas.is_some();
         let p = &mut w.particles;
         let owned = p.owned;
+        // Each particle tested against the lists as it moves (see `Moves`),
+        // if they are built for these particles.
+        let nl = &w.neighbours;
+        let tested = nl.built && nl.ref_pos.len() == owned && owned == p.len();
+        let (ref_pos, reach) = (&nl.ref_pos[..], nl.reach(&w.periodic));
+        let any_far = AtomicBool::new(false);
         let (vel, pos, omega) = (
             &mut p.vel[..owned],
             &mut p.pos[..owned],
@@ -1580,8 +1634,9 @@ impl<D: Dim> Stepper<D> {
                 let (force, torque) = (&force[range.clone()], &torque[range.clone()]);
                 let (inv_mass, inv_inertia) =
                     (&inv_mass[range.clone()], &inv_inertia[range.clone()]);
+                let ref_pos = tested.then(|| &ref_pos[range.clone()]);
                 let fluid = fluid.map(|ff| &ff[range]);
-                let mut bad = false;
+                let (mut bad, mut far) = (false, false);
                 for k in 0..vel.len() {
                     let f = match fluid {
                         Some(ff) => force[k] + ff[k],
@@ -1592,12 +1647,24 @@ impl<D: Dim> Stepper<D> {
                         (f, torque[k]),
                         (inv_mass[k], inv_inertia[k]),
                     );
+                    if let Some(r) = ref_pos {
+                        far |= reach.passed(r[k], pos[k]);
+                    }
                 }
                 if bad {
                     any_bad.store(true, Ordering::Relaxed);
                 }
+                if far {
+                    any_far.store(true, Ordering::Relaxed);
+                }
             },
         );
+        self.moves = tested.then(|| Moves {
+            generation: nl.generation(),
+            step: w.step + 1,
+            particles: owned,
+            far: any_far.into_inner(),
+        });
         self.timings.integrate += clock.elapsed();
         self.moved(w, any_bad.into_inner())
     }
@@ -1636,6 +1703,13 @@ impl<D: Dim> Stepper<D> {
         let rep = gas.couple(&mut w.particles, w.step, w.time, w.dt);
         self.timings.gas += clock.elapsed();
         rep
+    }
+
+    /// Forget what the last move found (see [`Moves`]): the next step
+    /// reads every position to decide on a rebuild. For code that moves
+    /// particles itself between steps.
+    pub fn forget_moves(&mut self) {
+        self.moves = None;
     }
 
     /// One full step: in vacuum as one pipeline
@@ -1752,6 +1826,49 @@ mod tests {
                     "{threads} threads, moved in the pipeline: {fused}"
                 );
             }
+        }
+    }
+
+    /// The rebuild decision from what the last move found is the full
+    /// scan's, step after step, with the particles moved in the force
+    /// pipeline and in a pass of their own: a flowing block that rebuilds.
+    /// A stepper told to forget reads the positions again.
+    #[test]
+    fn the_last_move_decides_as_the_scan() {
+        let cfg = BenchConfig::for_particles(Dimension::Three, 3000, true);
+        for fused in [true, false] {
+            let mut w = cfg.world::<Dim3>().unwrap();
+            let mut stepper = Stepper::new();
+            let (mut held, mut far) = (0, 0);
+            for _ in 0..700 {
+                if let Some(m) = stepper.moves.filter(|m| m.holds(&w)) {
+                    let (nl, p) = (&w.neighbours, &w.particles);
+                    let scan = nl.needs_rebuild(p, &w.walls, w.time, &w.periodic);
+                    let stale = nl.stale(p, &w.walls, w.time);
+                    assert_eq!(m.far || stale, scan, "step {}, fused: {fused}", w.step);
+                    held += 1;
+                    far += usize::from(m.far);
+                }
+                if fused {
+                    stepper.step(&mut w).unwrap();
+                } else {
+                    stepper.compute_forces(&mut w);
+                    stepper.integrate(&mut w).unwrap();
+                }
+            }
+            assert!(
+                held >= 699 && far >= 2,
+                "held {held}, far {far}, fused: {fused}"
+            );
+            // Particles moved by hand, by a skin: the next step rebuilds.
+            let skin = w.neighbours.skin;
+            for x in &mut w.particles.pos {
+                x.x += skin;
+            }
+            stepper.forget_moves();
+            let rebuilds = w.neighbours.rebuilds;
+            stepper.step(&mut w).unwrap();
+            assert_eq!(w.neighbours.rebuilds, rebuilds + 1);
         }
     }
 
