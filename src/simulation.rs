@@ -655,15 +655,17 @@ impl<D: Dim + AnyDim> Driver<D> {
                 return Ok(out);
             }
             first = false;
-            // A step in vacuum that nothing looks at between its forces and
-            // its move is one pipeline (the same bits, see
-            // `Stepper::forces_and_move`).
-            let looked_at = step >= total_steps
-                || (!self.case.output.trace.is_empty() && step.is_multiple_of(trace_steps))
-                || (self.case.die.is_some()
-                    && self.die.is_some()
-                    && step.is_multiple_of(sample_steps))
-                || (frames.is_some() && frame_steps.is_some_and(|k| step.is_multiple_of(k)));
+            // What looks at this step, between its forces and its move (a
+            // frame also at the end of the fill, which only a sample finds).
+            let mut last = step >= total_steps;
+            let trace_due = step.is_multiple_of(trace_steps) || last;
+            let sample_due = step.is_multiple_of(sample_steps) || last;
+            let frame_due = frame_steps.is_some_and(|k| step.is_multiple_of(k));
+            let looked_at = (trace_due && !self.case.output.trace.is_empty())
+                || (sample_due && self.case.die.is_some() && self.die.is_some())
+                || (frame_due && frames.is_some());
+            // A step in vacuum that nothing looks at is one pipeline (the
+            // same bits, see `Stepper::forces_and_move`).
             if self.world.gas.is_none() && !looked_at {
                 if step.is_multiple_of(256) {
                     bar.set_position(step);
@@ -685,12 +687,11 @@ impl<D: Dim + AnyDim> Driver<D> {
                     ))?;
                 }
             }
-            let mut last = step >= total_steps;
             if self.world.gas.is_some() && (step.is_multiple_of(gas_log_steps) || last) {
                 self.gas_observe()?;
             }
             let w = &self.world;
-            if step.is_multiple_of(trace_steps) || last {
+            if trace_due {
                 if trace_built != Some(w.neighbours.rebuilds) {
                     let p = &w.particles;
                     trace_idx.clear();
@@ -711,7 +712,7 @@ impl<D: Dim + AnyDim> Driver<D> {
             }
             let mut complete = false;
             if let (Some(die_box), Some(out)) = (&self.case.die, &mut self.die)
-                && (step.is_multiple_of(sample_steps) || last)
+                && sample_due
             {
                 die_contents(&w.particles, die_box, &self.classes, &mut contents);
                 self.obs.samples.push((w.time, contents.mass));
@@ -749,8 +750,8 @@ impl<D: Dim + AnyDim> Driver<D> {
             if complete {
                 last = true;
             }
-            if let (Some(fw), Some(k)) = (&mut frames, frame_steps)
-                && (step.is_multiple_of(k) || last)
+            if let (Some(fw), Some(_)) = (&mut frames, frame_steps)
+                && (frame_due || last)
             {
                 match &self.world.gas {
                     Some(gas) => {

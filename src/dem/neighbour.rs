@@ -73,23 +73,6 @@ pub type AdjEntry = u32;
 #[derive(Debug)]
 pub struct Generation(u64);
 
-/// Half the skin, squared, and the periodic axis: whether a particle moved
-/// more than half the skin from where it was at the last rebuild.
-#[derive(Debug, Clone, Copy)]
-pub struct Reach {
-    half2: f64,
-    periodic: Option<PeriodicAxis>,
-}
-
-impl Reach {
-    /// From `r` (its place at the rebuild) to `x` (a NaN never passes, as
-    /// the step reports it anyway).
-    #[inline(always)]
-    pub fn passed<V: Vector>(&self, r: V, x: V) -> bool {
-        separation(&self.periodic, r, x).length_squared() > self.half2
-    }
-}
-
 impl Generation {
     fn fresh() -> Self {
         use std::sync::atomic::{AtomicU64, Ordering};
@@ -114,6 +97,23 @@ impl Clone for Generation {
     /// carry over to it.
     fn clone(&self) -> Self {
         Generation::fresh()
+    }
+}
+
+/// Half the skin, squared, and the periodic axis: whether a particle moved
+/// more than half the skin from where it was at the last rebuild.
+#[derive(Debug, Clone, Copy)]
+pub struct Reach {
+    half2: f64,
+    periodic: Option<PeriodicAxis>,
+}
+
+impl Reach {
+    /// From `r` (its place at the rebuild) to `x` (a NaN never passes, as
+    /// the step reports it anyway).
+    #[inline(always)]
+    pub fn passed<V: Vector>(&self, r: V, x: V) -> bool {
+        separation(&self.periodic, r, x).length_squared() > self.half2
     }
 }
 

@@ -1788,15 +1788,8 @@ mod tests {
                 .build()
                 .unwrap();
             for _ in 0..700 {
-                pool.install(|| {
-                    if fused {
-                        stepper.step(&mut w)
-                    } else {
-                        stepper.compute_forces(&mut w);
-                        stepper.integrate(&mut w)
-                    }
-                })
-                .unwrap();
+                pool.install(|| advance(&mut stepper, &mut w, fused))
+                    .unwrap();
                 let b = &stepper.bands;
                 if b.ends.len() > 1 {
                     assert!(
@@ -1829,6 +1822,21 @@ mod tests {
         }
     }
 
+    /// One step in vacuum, the particles moved in the force pipeline
+    /// (`fused`) or in a pass of their own.
+    fn advance(
+        stepper: &mut Stepper<Dim3>,
+        w: &mut World<Dim3>,
+        fused: bool,
+    ) -> Result<(), StepError> {
+        if fused {
+            stepper.forces_and_move(w)
+        } else {
+            stepper.compute_forces(w);
+            stepper.integrate(w)
+        }
+    }
+
     /// The rebuild decision from what the last move found is the full
     /// scan's, step after step, with the particles moved in the force
     /// pipeline and in a pass of their own: a flowing block that rebuilds.
@@ -1849,12 +1857,7 @@ mod tests {
                     held += 1;
                     far += usize::from(m.far);
                 }
-                if fused {
-                    stepper.step(&mut w).unwrap();
-                } else {
-                    stepper.compute_forces(&mut w);
-                    stepper.integrate(&mut w).unwrap();
-                }
+                advance(&mut stepper, &mut w, fused).unwrap();
             }
             assert!(
                 held >= 699 && far >= 2,
@@ -1887,12 +1890,7 @@ mod tests {
             let n = w.particles.len();
             w.particles.vel[10].x = f64::NAN;
             w.particles.vel[n - 10].y = f64::INFINITY;
-            let got = if fused {
-                stepper.forces_and_move(&mut w)
-            } else {
-                stepper.compute_forces(&mut w);
-                stepper.integrate(&mut w)
-            };
+            let got = advance(&mut stepper, &mut w, fused);
             let Err(StepError::NonFinite { id, step, .. }) = got else {
                 panic!("fused: {fused}: {got:?}");
             };
