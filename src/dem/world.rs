@@ -28,7 +28,7 @@ use crate::dem::contact::batch::{Batch, Body, LANES};
 use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::{PairConstants, PairTable};
-use crate::dem::neighbour::{NeighbourList, Pair, reserve_total};
+use crate::dem::neighbour::{NeighbourList, Pair, WallPair, reserve_total};
 use crate::dem::pair_history::{Cursor, REGION, stored};
 use crate::dem::particles::Particles;
 use crate::dem::team::{ChunksMut, Column, SharedSlice, Team};
@@ -398,6 +398,19 @@ impl<D: Dim> Leapfrog<D> {
     }
 }
 
+/// A sum item's particles (its owned ones), moved as soon as each is
+/// summed (see [`Stepper::forces_and_move`]): their moving state, their
+/// constants and their places at the last rebuild.
+struct Moving<'a, D: Dim> {
+    step: &'a Leapfrog<D>,
+    vel: &'a mut [D::V],
+    pos: &'a mut [D::V],
+    omega: &'a mut [D::A],
+    inv_mass: &'a [f64],
+    inv_inertia: &'a [f64],
+    ref_pos: &'a [D::V],
+}
+
 thread_local! {
     /// One batch per thread, kept from task to task and step to step: a
     /// batch built per task cost two passes over its 17 KiB (building it
@@ -543,6 +556,11 @@ struct Band {
     /// write their slots (the ones that read slots this band's pairs
     /// overwrite in the ring).
     guard: u32,
+    /// Its pair tasks and its sum items, counted once when it is planned
+    /// (the pipeline's items compare their progress with these while
+    /// they wait).
+    tasks: u32,
+    sums: u32,
 }
 
 /// A run of the step pipeline's items: band `band`'s pair tasks, or its
@@ -568,11 +586,11 @@ struct BandProgress {
 fn advance(
     ready: &AtomicUsize,
     progress: &[BandProgress],
-    done: impl Fn((&BandProgress, usize)) -> bool,
+    done: impl Fn(&BandProgress, usize) -> bool,
 ) -> usize {
     loop {
         let r = ready.load(Ordering::SeqCst);
-        if r >= progress.len() || !done((&progress[r], r)) {
+        if r >= progress.len() || !done(&progress[r], r) {
             return r;
         }
         let _ = ready.compare_exchange(r, r + 1, Ordering::SeqCst, Ordering::SeqCst);
@@ -612,16 +630,6 @@ impl Drop for AbortOnUnwind<'_> {
 
 /// Particles per item of the gather.
 const GATHER_RUN: usize = 256;
-
-impl Band {
-    fn pair_items(&self, pair_start: usize) -> usize {
-        (self.pairs as usize - pair_start).div_ceil(TASK_PAIRS)
-    }
-
-    fn gather_items(&self, particle_start: usize) -> usize {
-        (self.particles as usize - particle_start).div_ceil(GATHER_RUN)
-    }
-}
 
 /// The pair stage's schedule in bands of [`BAND_PAIRS`] pairs, and the
 /// ring of slots it needs.
@@ -705,6 +713,8 @@ impl Bands {
             particles: particles as u32,
             earliest: earliest as u32,
             guard: 0,
+            tasks: 0,
+            sums: 0,
         };
         // The bands rest on the pairs' order by lower index (a rebuild's
         // order): a list in another order is one band, summed and moved
@@ -762,19 +772,20 @@ impl Bands {
         // time another thread claims them. Without (one thread): each
         // band's pairs, then its sums, which then read slots written
         // moments before (still in L2).
+        let mut start = (0, 0);
+        for b in &mut self.ends {
+            b.tasks = (b.pairs - start.0).div_ceil(TASK_PAIRS as u32);
+            b.sums = (b.particles - start.1).div_ceil(GATHER_RUN as u32);
+            start = (b.pairs, b.particles);
+        }
         let n_bands = self.ends.len();
         let mut segments = std::mem::take(&mut self.segments);
         reserve_total(&mut segments, 2 * n_bands);
         segments.clear();
         let mut item = 0;
         let mut push = |segments: &mut Vec<Segment>, band: usize, sums: bool| {
-            let (pair_start, particle_start) = self.starts(band);
             let b = &self.ends[band];
-            let count = if sums {
-                b.gather_items(particle_start)
-            } else {
-                b.pair_items(pair_start)
-            };
+            let count = if sums { b.sums } else { b.tasks } as usize;
             if count > 0 {
                 segments.push(Segment {
                     first: item as u32,
@@ -880,6 +891,100 @@ type TaskArgs<'a, D> = (
     &'a mut [PairSlot<D>],
     &'a mut [u32],
 );
+
+/// What every item of the wall pass reads.
+struct WallStage<'a, D: Dim> {
+    p: &'a Particles<D>,
+    table: &'a PairTable,
+    walls: &'a [Wall<D::V>],
+    t: f64,
+    /// The walls move at their mid-step velocity (as the particles do).
+    t_mid: f64,
+    dt: f64,
+    inv_dt: f64,
+}
+
+impl<D: Dim> WallStage<'_, D> {
+    /// Up to [`LANES`] particle–wall candidates: the touching, non-adhesive
+    /// ones through the batched kernel, the rest one by one; each
+    /// candidate's history updated and its slot written (zero when apart).
+    #[inline]
+    fn lanes(
+        &self,
+        batch: &mut Batch,
+        cands: &[WallPair],
+        hist: &mut [ContactHistory<D::V>],
+        slots: &mut [WallSlot<D>],
+    ) {
+        let (p, t, dt) = (self.p, self.t, self.dt);
+        for (k, ((q, h), slot)) in cands
+            .iter()
+            .zip(hist.iter_mut())
+            .zip(slots.iter_mut())
+            .enumerate()
+        {
+            let i = q.particle as usize;
+            let wall = &self.walls[q.wall as usize];
+            let r = p.radius[i];
+            let prox = wall.proximity(p.pos[i], t);
+            if !wall.present(t) || (!h.active && prox.distance > r) {
+                // An inactive history is the default already (a contact
+                // that breaks is reset), so it is written only when a wall
+                // that is gone leaves an active one.
+                if h.active {
+                    *h = Default::default();
+                }
+                *slot = WallSlot::default();
+                continue;
+            }
+            let overlap = r - prox.distance;
+            let n = prox.normal;
+            let lever = prox.distance;
+            let vc = p.vel[i] + D::cross_av(p.omega[i], n * lever) - wall.velocity_at(self.t_mid);
+            let vt = vc - n * vc.dot(n);
+            let kin = ContactKinematics {
+                normal: n,
+                overlap,
+                d_overlap: vc.dot(n) * dt,
+                d_delta_t: vt * dt,
+                r_star: r,
+                m_star: p.mass[i],
+                dt,
+                inv_dt: self.inv_dt,
+            };
+            let pc = self
+                .table
+                .particle_wall(p.material[i] as usize, wall.material);
+            if overlap > 0.0 && !pc.adhesive() {
+                // Touching, not adhesive: to the batch (a contact that
+                // forms now starts from a fresh history, as in `evaluate`).
+                if !h.active {
+                    *h = ContactHistory {
+                        active: true,
+                        ..Default::default()
+                    };
+                }
+                batch.push(k as u32, lever, &kin, pc, h);
+                continue;
+            }
+            let cf = evaluate(&kin, pc, h);
+            *slot = WallSlot {
+                force: cf.on_first,
+                torque: D::cross_vv(n * lever, cf.tangential_on_first),
+            };
+        }
+        batch.run::<D::V>();
+        for l in 0..batch.len {
+            let k = batch.index[l] as usize;
+            batch.history(l, &mut hist[k]);
+            let (force, tangential) = batch.forces::<D::V>(l);
+            slots[k] = WallSlot {
+                force,
+                torque: D::cross_vv(batch.normal::<D::V>(l) * batch.aux[l], tangential),
+            };
+        }
+    }
+}
 
 /// What every task of the pair stage reads.
 struct PairStage<'a, D: Dim> {
@@ -1240,9 +1345,16 @@ impl<D: Dim> Stepper<D> {
         let p = &w.particles;
         let table = &w.table;
         let periodic = &w.periodic;
-        let walls = &w.walls;
-        let t_mid = t - 0.5 * dt;
         let wall_cands = &nl.walls[..];
+        let stage = WallStage {
+            p,
+            table,
+            walls: &w.walls,
+            t,
+            t_mid: t - 0.5 * dt,
+            dt,
+            inv_dt,
+        };
         team.for_chunks(
             (
                 ChunksMut::new(&mut nl.wall_hist, WALL_ITEM),
@@ -1256,77 +1368,7 @@ impl<D: Dim> Stepper<D> {
                     .zip(hist.chunks_mut(LANES))
                     .zip(slots.chunks_mut(LANES));
                 for ((cands, hist), slots) in lanes {
-                    with_batch(None, None, |batch| {
-                        for (k, ((q, h), slot)) in cands
-                            .iter()
-                            .zip(hist.iter_mut())
-                            .zip(slots.iter_mut())
-                            .enumerate()
-                        {
-                            let i = q.particle as usize;
-                            let wall = &walls[q.wall as usize];
-                            let r = p.radius[i];
-                            let prox = wall.proximity(p.pos[i], t);
-                            if !wall.present(t) || (!h.active && prox.distance > r) {
-                                // An inactive history is the default already (a
-                                // contact that breaks is reset), so it is written
-                                // only when a wall that is gone leaves an active one.
-                                if h.active {
-                                    *h = Default::default();
-                                }
-                                *slot = WallSlot::default();
-                                continue;
-                            }
-                            let overlap = r - prox.distance;
-                            let n = prox.normal;
-                            let lever = prox.distance;
-                            let vc = p.vel[i] + D::cross_av(p.omega[i], n * lever)
-                                - wall.velocity_at(t_mid);
-                            let vt = vc - n * vc.dot(n);
-                            let kin = ContactKinematics {
-                                normal: n,
-                                overlap,
-                                d_overlap: vc.dot(n) * dt,
-                                d_delta_t: vt * dt,
-                                r_star: r,
-                                m_star: p.mass[i],
-                                dt,
-                                inv_dt,
-                            };
-                            let pc = table.particle_wall(p.material[i] as usize, wall.material);
-                            if overlap > 0.0 && !pc.adhesive() {
-                                // Touching, not adhesive: to the batch (a contact
-                                // that forms now starts from a fresh history, as
-                                // in `evaluate`).
-                                if !h.active {
-                                    *h = ContactHistory {
-                                        active: true,
-                                        ..Default::default()
-                                    };
-                                }
-                                batch.push(k as u32, lever, &kin, pc, h);
-                                continue;
-                            }
-                            let cf = evaluate(&kin, pc, h);
-                            *slot = WallSlot {
-                                force: cf.on_first,
-                                torque: D::cross_vv(n * lever, cf.tangential_on_first),
-                            };
-                        }
-                        batch.run::<D::V>();
-                        for l in 0..batch.len {
-                            let k = batch.index[l] as usize;
-                            batch.history(l, &mut hist[k]);
-                            let (force, tangential) = batch.forces::<D::V>(l);
-                            slots[k] = WallSlot {
-                                force,
-                                torque: D::cross_vv(
-                                    batch.normal::<D::V>(l) * batch.aux[l],
-                                    tangential,
-                                ),
-                            };
-                        }
-                    })
+                    with_batch(None, None, |batch| stage.lanes(batch, cands, hist, slots));
                 }
             },
         );
@@ -1431,9 +1473,8 @@ impl<D: Dim> Stepper<D> {
             let k = i - segment.first as usize;
             if !segment.sums {
                 let ready = || {
-                    advance(&gathers_ready, progress, |q| {
-                        q.0.gathers.load(Ordering::SeqCst) as usize
-                            == bands.ends[q.1].gather_items(bands.starts(q.1).1)
+                    advance(&gathers_ready, progress, |q, b| {
+                        q.gathers.load(Ordering::SeqCst) == bands.ends[b].sums
                     }) >= band.guard as usize
                 };
                 if !wait_for(ready, &failed) {
@@ -1471,10 +1512,8 @@ impl<D: Dim> Stepper<D> {
                 return;
             }
             let ready = || {
-                advance(&pairs_ready, progress, |q| {
-                    let (pair_start, _) = bands.starts(q.1);
-                    q.0.pairs.load(Ordering::SeqCst) as usize
-                        == bands.ends[q.1].pair_items(pair_start)
+                advance(&pairs_ready, progress, |q, b| {
+                    q.pairs.load(Ordering::SeqCst) == bands.ends[b].tasks
                 }) > b
             };
             if !wait_for(ready, &failed) {
@@ -1501,14 +1540,15 @@ impl<D: Dim> Stepper<D> {
             // no later item reads them (see `motion`): this item alone
             // touches them now.
             let mut moving = step.as_ref().map(|step| unsafe {
-                (
+                Moving {
                     step,
-                    vel.range_mut(run.clone()),
-                    pos.range_mut(run.clone()),
-                    omega.range_mut(run.clone()),
-                    (&p.inv_mass[run.clone()], &p.inv_inertia[run.clone()]),
-                    &ref_pos[run.clone()],
-                )
+                    vel: vel.range_mut(run.clone()),
+                    pos: pos.range_mut(run.clone()),
+                    omega: omega.range_mut(run.clone()),
+                    inv_mass: &p.inv_mass[run.clone()],
+                    inv_inertia: &p.inv_inertia[run.clone()],
+                    ref_pos: &ref_pos[run.clone()],
+                }
             });
             let (mut bad, mut far) = (false, false);
             for (k, (f, tq)) in forces.iter_mut().zip(torques.iter_mut()).enumerate() {
@@ -1536,15 +1576,15 @@ impl<D: Dim> Stepper<D> {
                 }
                 *f = fs;
                 *tq = ts;
-                if let Some((step, vel, pos, omega, (inv_mass, inv_inertia), ref_pos)) = &mut moving
-                    && k < vel.len()
+                if let Some(m) = &mut moving
+                    && k < m.vel.len()
                 {
-                    bad |= step.update(
-                        (&mut vel[k], &mut pos[k], &mut omega[k]),
+                    bad |= m.step.update(
+                        (&mut m.vel[k], &mut m.pos[k], &mut m.omega[k]),
                         (fs, ts),
-                        (inv_mass[k], inv_inertia[k]),
+                        (m.inv_mass[k], m.inv_inertia[k]),
                     );
-                    far |= reach.passed(ref_pos[k], pos[k]);
+                    far |= reach.passed(m.ref_pos[k], m.pos[k]);
                 }
             }
             if bad {
