@@ -16,6 +16,10 @@
 #                         each code's figure is its best run
 #   BENCH_OUT=dir         where to keep the raw outputs
 #   BENCH_REPORT_ONLY=1   print the tables again from the raw outputs in $BENCH_OUT
+#   BENCH_QUIET=x         before each round, wait until the two-CPU check
+#                         reads at least x (e.g. 1.9), for at most
+#   BENCH_QUIET_WAIT=s    s seconds (default 600); each round's reading is
+#                         kept and printed with the round's speed-ups
 #   SC_SETTLE_INPUT=path  in.sc_settle (default: shared/bench/ in or beside the checkout)
 #
 # Each LIGGGHTS run is followed at once by the matching diefill run, so both
@@ -106,6 +110,24 @@ memory_check() {
     rm -f "$a" "$b"
 }
 
+# Before a round: with BENCH_QUIET, wait (BENCH_QUIET_WAIT seconds at most)
+# until the two-CPU check reads at least BENCH_QUIET, so that a round's
+# 2-process runs are not measured while another guest holds the second
+# CPU; the reading the round started on goes to file $1.
+QUIET=${BENCH_QUIET:-}
+QUIET_WAIT=${BENCH_QUIET_WAIT:-600}
+await_quiet() {
+    local start=$SECONDS check
+    check=$(cpu_check)
+    while [ -n "$QUIET" ] && [ $((SECONDS - start)) -lt "$QUIET_WAIT" ] &&
+        python3 -c "import sys; sys.exit(0 if $check < $QUIET else 1)"; do
+        log "two-CPU check $check, below $QUIET: waiting"
+        sleep 10
+        check=$(cpu_check)
+    done
+    echo "$check" >"$1"
+}
+
 # run_set VARIANT SIDE STEPS [LIGGGHTS -var ARGS...] -- [diefill ARGS...]:
 # BENCH_REPEAT rounds, each with every process count of BENCH_PROCS.
 run_set() {
@@ -122,6 +144,8 @@ run_set() {
     local load r np run launcher
     load=$(cut -d' ' -f1 /proc/loadavg)
     for r in $(seq "$REPEAT"); do
+        await_quiet "$OUT/$variant-n$n.r$r.cpu_check"
+        log "$variant-n$n round $r: two-CPU check $(cat "$OUT/$variant-n$n.r$r.cpu_check")"
         for np in $PROCS; do
             launcher=()
             if [ "$np" -gt 1 ]; then launcher=(mpirun -np "$np"); fi
@@ -282,14 +306,23 @@ if scaling:
           "run over its 1-process run, the two minutes apart at most).")
     print()
     print("| benchmark | N | LIGGGHTS speed-up 1 → 2 | diefill speed-up 1 → 2 "
-          "| LIGGGHTS by round | diefill by round |")
-    print("|---|---:|---:|---:|---|---|")
+          "| LIGGGHTS by round | diefill by round | two-CPU check by round |")
+    print("|---|---:|---:|---:|---|---|---|")
     rounds = lambda a, b: " / ".join(f"{y/x:.2f}" for x, y in zip(a, b))
+    def checks(variant, n, count):
+        # The two-CPU check each round started on (older runs kept none).
+        try:
+            return " / ".join(open(f"{out}/{variant}-n{n}.r{k}.cpu_check").read().strip()
+                              for k in range(1, count + 1))
+        except FileNotFoundError:
+            return "–"
     for k, two in scaling:
         one = by[k]
+        side = round(k[1] ** (1 / 3))
         print(f"| {names[k[0]]} | {k[1]:,} | {two['l_rate']/one['l_rate']:.2f} "
               f"| {two['d_rate']/one['d_rate']:.2f} | {rounds(one['l_all'], two['l_all'])} "
-              f"| {rounds(one['d_all'], two['d_all'])} |")
+              f"| {rounds(one['d_all'], two['d_all'])} "
+              f"| {checks(k[0], side, len(one['l_all']))} |")
 
 print()
 print("diefill time per stage (seconds, share of the step loop; in vacuum the gather moves each "
