@@ -19,8 +19,10 @@
 //! the hardware prefetches; in a dense bed, where nearly every pair keeps
 //! its record, each record is written back where it was read. Where more
 //! contacts have formed than broken so far in the pass, a write would land
-//! on a record not yet read: the records not yet read then first move to
-//! the region's end, where they are read instead.
+//! on a record not yet read: the new record is then held back in the
+//! cursor until that record has been read. Only when more are held than
+//! the cursor has room for do the records not yet read move to the
+//! region's end, where they are read instead.
 //!
 //! A checkpoint holds one record per listed pair (the serialised form),
 //! so it does not depend on this layout.
@@ -31,6 +33,7 @@ use crate::dem::dim::Vector;
 use crate::dem::neighbour::reserve_total;
 use rayon::prelude::*;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::mem::MaybeUninit;
 use std::ops::Range;
 
 /// Pairs per region (a multiple of [`LANES`]; one task of the pair stage).
@@ -52,6 +55,9 @@ pub struct PairHistories<V: Vector> {
     records: Vec<ContactHistory<V>>,
 }
 
+/// New records a [`Cursor`] can hold back (see there).
+const HELD: usize = 32;
+
 /// The read and write places of one region during the pair stage, as
 /// offsets into the region's span of `len` places, `stored` of them
 /// holding records. The pass reads the old records in order and places
@@ -59,28 +65,39 @@ pub struct PairHistories<V: Vector> {
 /// its place was given, in any order (the kernel's lanes when their batch
 /// is full, an adhesive pair's at once, ahead of them).
 ///
-/// The first write to a place not yet read (more contacts have formed
-/// than broken so far in the pass) first moves the records not yet read
-/// up by the region's slack, `len − stored`, to the region's end; the
-/// rest are read from there. They are then safe until read: each record
-/// placed is either an old one read or one of the `len − stored` pairs
-/// without, so `placed ≤ read + len − stored` throughout, and every place
-/// given lies below `read + len − stored`, where the unread records now
-/// start. The move copies only old records: a new record at a place
-/// among them would have been the first such write, and moved them
-/// before it. In a dense bed, where contacts rarely form, and in a loose
-/// one, where few records follow, the move is rare or short.
-#[derive(Debug, Clone, Copy)]
-pub struct Cursor {
+/// A write to a place whose old record is not yet read (more contacts
+/// have formed than broken so far in the pass) is held back in the
+/// cursor, and goes to its place once that place's record has been read:
+/// when the cursor is full and at [`Cursor::finish`]. In a dense bed the
+/// excess of formed over broken contacts within a region stays a few, so
+/// the held records are few; moving every record not yet read out of the
+/// way instead (a region's unread records, up to 90 KiB, each time one
+/// contact formed early in a region) took 4 % of a 50,000-particle
+/// settling bed's step.
+///
+/// If more than [`HELD`] are held, the records not yet read move up by the
+/// region's slack, `len − stored`, to the region's end, and the rest are
+/// read from there. They are then safe until read: each record placed is
+/// either an old one read or one of the `len − stored` pairs without, so
+/// `placed ≤ read + len − stored` throughout, and every place given lies
+/// below `read + len − stored`, where the unread records now start. The
+/// held records then go to their places, all below that.
+#[derive(Debug)]
+pub struct Cursor<V: Vector> {
     read: usize,
     placed: usize,
     stored: usize,
     slack: usize,
     /// The records not yet read are at the region's end.
     moved: bool,
+    /// Records held back (the first `held` of `holding`), with their
+    /// places.
+    held: usize,
+    places: [u32; HELD],
+    holding: [MaybeUninit<ContactHistory<V>>; HELD],
 }
 
-impl Cursor {
+impl<V: Vector> Cursor<V> {
     /// The cursor of a region of `len` places, `stored` of them records.
     #[inline(always)]
     pub fn new(len: usize, stored: usize) -> Self {
@@ -90,6 +107,9 @@ impl Cursor {
             stored,
             slack: len - stored,
             moved: false,
+            held: 0,
+            places: [0; HELD],
+            holding: [const { MaybeUninit::uninit() }; HELD],
         }
     }
 
@@ -108,26 +128,80 @@ impl Cursor {
         self.placed - 1
     }
 
-    /// The record at `place` (a place given, in any order), to be
-    /// overwritten whole: the records not yet read move out of the way
-    /// first if `place` is one of them.
+    /// The record for `place` (a place given, in any order), to be
+    /// overwritten whole: in `records`, or held back if that place's old
+    /// record is not yet read.
     #[inline(always)]
-    pub fn write<'a, V: Vector>(
-        &mut self,
+    pub fn write<'a>(
+        &'a mut self,
         records: &'a mut [ContactHistory<V>],
         place: usize,
     ) -> &'a mut ContactHistory<V> {
         debug_assert!(place < self.placed);
         if !self.moved && place >= self.read && place < self.stored {
-            records.copy_within(self.read..self.stored, self.read + self.slack);
-            self.moved = true;
+            return self.hold(records, place);
         }
         &mut records[place]
+    }
+
+    /// Hold back the record for `place`, making room first if need be.
+    #[inline(never)]
+    fn hold<'a>(
+        &'a mut self,
+        records: &'a mut [ContactHistory<V>],
+        place: usize,
+    ) -> &'a mut ContactHistory<V> {
+        if self.held == HELD {
+            self.release(records, self.read);
+        }
+        if self.held == HELD {
+            records.copy_within(self.read..self.stored, self.read + self.slack);
+            self.moved = true;
+            self.release(records, usize::MAX);
+            return &mut records[place];
+        }
+        let k = self.held;
+        self.held += 1;
+        self.places[k] = place as u32;
+        self.holding[k].write(ContactHistory::default())
+    }
+
+    /// Write the held records whose places lie below `upto` to them (all
+    /// of them read), keeping the others.
+    fn release(&mut self, records: &mut [ContactHistory<V>], upto: usize) {
+        let mut kept = 0;
+        for k in 0..self.held {
+            // SAFETY: the first `held` entries were written by `hold`.
+            let h = unsafe { self.holding[k].assume_init_read() };
+            let place = self.places[k] as usize;
+            if place < upto {
+                records[place] = h;
+            } else {
+                self.places[kept] = place as u32;
+                self.holding[kept].write(h);
+                kept += 1;
+            }
+        }
+        self.held = kept;
+    }
+
+    /// Once every old record is read: the held records to their places.
+    #[inline]
+    pub fn finish(&mut self, records: &mut [ContactHistory<V>]) {
+        debug_assert_eq!(self.read, self.stored, "every old record was read");
+        if self.held > 0 {
+            self.release(records, usize::MAX);
+        }
     }
 
     /// Records read (all of them once the pass is over).
     pub fn reads(&self) -> usize {
         self.read
+    }
+
+    /// Whether the records not yet read were moved to the region's end.
+    pub fn moved(&self) -> bool {
+        self.moved
     }
 }
 
@@ -397,7 +471,7 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             state >> 33
         };
-        let mut moved = 0;
+        let (mut moved, mut held) = (0, 0);
         let cases = [
             (REGION, 50, 50, 0),
             (REGION, 50, 50, 32),
@@ -438,6 +512,7 @@ mod tests {
                         0
                     };
                     let (place, k) = pending.remove(at).unwrap();
+                    held += usize::from(!c.moved() && place >= c.reads() && place < n_old);
                     *c.write(&mut rec, place) = marked(1e6 + k as f64);
                 }
             }
@@ -448,9 +523,11 @@ mod tests {
                     0
                 };
                 let (place, k) = pending.remove(at).unwrap();
+                held += usize::from(!c.moved() && place >= c.reads() && place < n_old);
                 *c.write(&mut rec, place) = marked(1e6 + k as f64);
             }
             assert_eq!(c.reads(), n_old);
+            c.finish(&mut rec);
             let n_new = new.iter().filter(|&&b| b).count();
             let got: Vec<f64> = rec[..n_new].iter().map(|h| h.normal_force).collect();
             let want: Vec<f64> = (0..len)
@@ -459,6 +536,9 @@ mod tests {
                 .collect();
             assert_eq!(got, want, "len {len}, lag {lag}, shuffled {shuffled}");
         }
+        // Both ways of keeping an unread record: the new one held back,
+        // and (past the cursor's room) the unread ones moved.
+        assert!(held > 50, "writes held back: {held}");
         assert!(moved > 50, "records read from the tail: {moved}");
     }
 

@@ -842,7 +842,7 @@ fn finish_pairs<D: Dim>(
     batch: &mut Batch,
     dt: f64,
     inv_dt: f64,
-    cursor: &mut Cursor,
+    cursor: &mut Cursor<D::V>,
     records: &mut [ContactHistory<D::V>],
     slots: &mut [PairSlot<D>],
 ) {
@@ -1122,7 +1122,7 @@ impl<D: Dim> PairStage<'_, D> {
             *word = written;
         }
         finish_pairs::<D>(batch, dt, inv_dt, &mut cursor, records, slots);
-        debug_assert_eq!(cursor.reads(), old, "every old record was read");
+        cursor.finish(records);
     }
 }
 
