@@ -46,6 +46,23 @@ ROOT=$(pwd)
 
 DIV=${BENCH_STEP_DIVISOR:-1}
 REPEAT=${BENCH_REPEAT:-2}
+QUIET=${BENCH_QUIET:-}
+QUIET_WAIT=${BENCH_QUIET_WAIT:-600}
+for v in BENCH_STEP_DIVISOR:$DIV BENCH_REPEAT:$REPEAT; do
+    if ! [[ ${v#*:} =~ ^[1-9][0-9]*$ ]]; then
+        echo "${v%%:*}: '${v#*:}' is not a whole number of at least 1" >&2
+        exit 2
+    fi
+done
+if [ -n "$QUIET" ] && ! [[ $QUIET =~ ^[0-9]+(\.[0-9]+)?$ ]]; then
+    echo "BENCH_QUIET: '$QUIET' is not a number (the two-CPU check to wait for, e.g. 1.9)" >&2
+    exit 2
+fi
+if ! [[ $QUIET_WAIT =~ ^[0-9]+$ ]]; then
+    echo "BENCH_QUIET_WAIT: '$QUIET_WAIT' is not a whole number of seconds" >&2
+    exit 2
+fi
+
 SIDES=${BENCH_SIDES:-"22 37 58"}
 PROCS=${BENCH_PROCS:-"1 2"}
 OUT=${BENCH_OUT:-$(mktemp -d /tmp/compare-liggghts.XXXXXX)}
@@ -114,8 +131,6 @@ memory_check() {
 # until the two-CPU check reads at least BENCH_QUIET, so that a round's
 # 2-process runs are not measured while another guest holds the second
 # CPU; the reading the round started on goes to file $1.
-QUIET=${BENCH_QUIET:-}
-QUIET_WAIT=${BENCH_QUIET_WAIT:-600}
 await_quiet() {
     local start=$SECONDS check
     check=$(cpu_check)
