@@ -657,11 +657,14 @@ impl<D: Dim + AnyDim> Driver<D> {
             first = false;
             // What looks at this step, between its forces and its move (a
             // frame also at the end of the fill, which only a sample finds).
+            // The last step is always looked at: it ends the loop, die or
+            // no die.
             let mut last = step >= total_steps;
             let trace_due = step.is_multiple_of(trace_steps) || last;
             let sample_due = step.is_multiple_of(sample_steps) || last;
             let frame_due = frame_steps.is_some_and(|k| step.is_multiple_of(k));
-            let looked_at = (trace_due && !self.case.output.trace.is_empty())
+            let looked_at = last
+                || (trace_due && !self.case.output.trace.is_empty())
                 || (sample_due && self.case.die.is_some() && self.die.is_some())
                 || (frame_due && frames.is_some());
             // A step in vacuum that nothing looks at is one pipeline (the

@@ -139,3 +139,47 @@ fn resume_in_air_is_bitwise_identical() {
         );
     }
 }
+
+/// A case with no die and no trace in vacuum: nothing looks at its steps,
+/// which then run as one pipeline each, yet the run still ends at its end
+/// time, after as many steps as the same case with a die and a trace,
+/// in the same state.
+#[test]
+fn a_fill_that_nothing_watches_still_ends() {
+    let watched = common::falling_box_case(3, 1.0e-3);
+    let (die, output) = (
+        watched.find("\n[die]").unwrap(),
+        watched.find("\n[output]").unwrap(),
+    );
+    let trace = watched.find("trace = [").unwrap();
+    let trace_end = trace + watched[trace..].find('\n').unwrap();
+    let unwatched = format!(
+        "{}{}trace = []{}",
+        &watched[..die],
+        &watched[output..trace],
+        &watched[trace_end..]
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let mut steps = vec![];
+    for (name, text) in [("watched", watched), ("unwatched", unwatched)] {
+        let case = parse_case(&text, Path::new("falling.toml")).unwrap();
+        assert_eq!(case.die.is_none(), name == "unwatched");
+        let dir = tmp.path().join(name);
+        // On a thread of its own, so that a loop that never ends fails the
+        // test instead of holding it.
+        let (tx, rx) = std::sync::mpsc::channel();
+        let d = dir.clone();
+        std::thread::spawn(move || {
+            let out = in_pool(1, || run(&case, Path::new("falling.toml"), &opts(&d, None)));
+            let _ = tx.send(out.map(|o| matches!(o, RunOutcome::Finished(_))));
+        });
+        let finished = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .unwrap_or_else(|_| panic!("{name}: the run did not end"));
+        assert!(finished.unwrap(), "{name}");
+        let s = summary(&dir);
+        steps.push((s["steps"].as_u64().unwrap(), s["state_digest"].clone()));
+    }
+    assert!(steps[0].0 > 100, "{steps:?}");
+    assert_eq!(steps[0], steps[1]);
+}
