@@ -195,12 +195,14 @@ impl<V: Vector> Cursor<V> {
     }
 
     /// Records read (all of them once the pass is over).
-    pub fn reads(&self) -> usize {
+    #[cfg(test)]
+    fn reads(&self) -> usize {
         self.read
     }
 
     /// Whether the records not yet read were moved to the region's end.
-    pub fn moved(&self) -> bool {
+    #[cfg(test)]
+    fn moved(&self) -> bool {
         self.moved
     }
 }
