@@ -183,3 +183,38 @@ fn a_fill_that_nothing_watches_still_ends() {
     assert!(steps[0].0 > 100, "{steps:?}");
     assert_eq!(steps[0], steps[1]);
 }
+
+/// A filling step in vacuum runs as one pass (forces and move fused)
+/// exactly when no observer looks at it and it is not the last: here the
+/// trace every 7 steps and the die sample every `sample_interval`, so the
+/// fused steps are the steps before the last that are multiples of
+/// neither (counted here from the case's own intervals, not by the code).
+#[test]
+fn the_fused_steps_are_those_no_observer_looks_at() {
+    let text = common::falling_box_case(3, 1.0e-3);
+    let case = parse_case(&text, Path::new("falling.toml")).unwrap();
+    assert!(case.output.snapshot_interval == 0.0 && !case.output.vtk);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    let out = in_pool(1, || {
+        run(&case, Path::new("falling.toml"), &opts(&dir, None))
+    })
+    .unwrap();
+    assert!(matches!(out, RunOutcome::Finished(_)));
+    let s = summary(&dir);
+    let (steps, dt) = (s["steps"].as_u64().unwrap(), s["dt_s"].as_f64().unwrap());
+    let trace_every = 7;
+    let sample_every = ((case.output.sample_interval / dt).round() as u64).max(1);
+    assert!(sample_every > trace_every, "{sample_every}");
+    let expected = (0..steps)
+        .filter(|s| s % trace_every != 0 && s % sample_every != 0)
+        .count() as u64;
+    let log = fs::read_to_string(dir.join("log.txt")).unwrap();
+    let line = log
+        .lines()
+        .find(|l| l.contains("filling steps fused"))
+        .expect("the fused-step count in the log");
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let (fused, of): (u64, u64) = (words[3].parse().unwrap(), words[5].parse().unwrap());
+    assert_eq!((fused, of), (expected, steps + 1), "{line}");
+}

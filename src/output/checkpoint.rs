@@ -1,16 +1,17 @@
 //! Checkpoints: the complete world (particles, walls, neighbour lists with
-//! every contact history) plus the bookkeeping a resumed run needs (CSV
-//! lengths, elapsed wall time, case hash), serialised with postcard
-//! (compact, exact for f64 bit patterns) and written atomically.
+//! every contact history), the elapsed wall time and case hash, and named
+//! records (the run loop's stage, each observer's state), serialised with
+//! postcard (compact, exact for f64 bit patterns) and written atomically.
 
 use crate::dem::dim::{Dim2, Dim3};
 use crate::dem::world::World;
 use crate::output::atomic::write_atomic;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Bumped whenever the layout of a checkpoint changes.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum AnyWorld {
@@ -24,64 +25,54 @@ pub struct Checkpoint {
     /// SHA-256 of the resolved case text the run was started with.
     pub case_hash: String,
     pub world: AnyWorld,
-    pub trace_len: u64,
-    pub die_mass_len: u64,
     /// Wall-clock seconds spent before this checkpoint (all sessions).
     pub wall_time_s: f64,
-    pub observer_state: ObserverState,
+    /// The run loop's own record and each observer's state, each under
+    /// its name as postcard bytes: the owners define their layouts, so
+    /// this module needs none of their types.
+    pub records: Vec<Record>,
 }
 
-/// Which stage a run is in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum Stage {
-    /// Deposition to rest before t = 0.
-    Settling,
-    #[default]
-    Filling,
+/// One named part of a checkpoint (see [`Checkpoint::records`]).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Record {
+    pub name: String,
+    pub bytes: Vec<u8>,
 }
 
-impl Stage {
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Settling => "settling",
-            Stage::Filling => "filling",
+impl Checkpoint {
+    /// A checkpoint of `world` with no records yet.
+    pub fn new(case_hash: &str, world: AnyWorld, wall_time_s: f64) -> Self {
+        Checkpoint {
+            format_version: FORMAT_VERSION,
+            case_hash: case_hash.to_string(),
+            world,
+            wall_time_s,
+            records: vec![],
         }
     }
-}
 
-/// How settling went.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SettleReport {
-    pub time_s: f64,
-    pub steps: u64,
-    pub mean_speed_m_s: f64,
-    /// The step cap was hit before the bed came to rest.
-    pub capped: bool,
-    /// The bed came from the shared directory (settled by an earlier run).
-    #[serde(default)]
-    pub reused: bool,
-    /// Bulk density and void fraction of the settled bed.
-    pub bed: Option<crate::analysis::bed::BedMeasures>,
-}
+    /// Add the record `name` (replacing one of that name).
+    pub fn put<T: Serialize>(&mut self, name: &str, value: &T) {
+        let bytes = postcard::to_stdvec(value).expect("a record serialises");
+        self.records.retain(|r| r.name != name);
+        self.records.push(Record {
+            name: name.to_string(),
+            bytes,
+        });
+    }
 
-/// Run-loop state that must survive a resume.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct ObserverState {
-    pub stage: Stage,
-    pub settle: Option<SettleReport>,
-    /// (time, die mass) at every sample of the filling stage.
-    pub samples: Vec<(f64, f64)>,
-    /// (time, die mass per species) at every sample.
-    pub species_samples: Vec<(f64, Vec<f64>)>,
-    /// The bed at t = 0 (reference of the segregation measures).
-    pub initial: Option<crate::analysis::report::InitialBed>,
-    /// Die-cell concentrations during filling (mixtures).
-    pub concentration: Option<crate::analysis::report::ConcentrationSampler>,
-    /// Die centre-line gas profiles: (time, y, p − p0, u_y, ε) rows.
-    pub gas_profiles: Vec<[f64; 5]>,
-    /// Gas solver counters since the last log line: (gas steps, CG
-    /// iterations, max iterations, max residual).
-    pub gas_window: (u64, u64, u32, f64),
+    /// The record `name`: `None` when there is none, an error naming it
+    /// when its bytes do not decode as a `T`.
+    pub fn get<T: DeserializeOwned>(&self, name: &str) -> Result<Option<T>, String> {
+        self.records
+            .iter()
+            .find(|r| r.name == name)
+            .map(|r| {
+                postcard::from_bytes(&r.bytes).map_err(|e| format!("checkpoint record {name}: {e}"))
+            })
+            .transpose()
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -140,13 +131,17 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("diefill-ckpt-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let old = dir.join("old.ckpt");
-        // Version 3 followed by bytes of a layout this program cannot read.
-        let mut bytes = postcard::to_stdvec(&3u32).unwrap();
+        // The previous version followed by bytes of a layout this program
+        // cannot read.
+        let old_version = FORMAT_VERSION - 1;
+        let mut bytes = postcard::to_stdvec(&old_version).unwrap();
         bytes.extend_from_slice(&[0xff; 16]);
         std::fs::write(&old, &bytes).unwrap();
         let e = load(&old).unwrap_err().to_string();
         assert!(
-            e.contains(&format!("format 3 but this program reads {FORMAT_VERSION}")),
+            e.contains(&format!(
+                "format {old_version} but this program reads {FORMAT_VERSION}"
+            )),
             "{e}"
         );
         let empty = dir.join("empty.ckpt");
@@ -170,15 +165,7 @@ mod tests {
         let pairs = w.neighbours.pairs.len();
         assert!(pairs > 0);
         w.neighbours.pair_hist = PairHistories::from_aligned(&[]);
-        let ck = Checkpoint {
-            format_version: FORMAT_VERSION,
-            case_hash: String::new(),
-            world: AnyWorld::Three(w),
-            trace_len: 0,
-            die_mass_len: 0,
-            wall_time_s: 0.0,
-            observer_state: ObserverState::default(),
-        };
+        let ck = Checkpoint::new("", AnyWorld::Three(w), 0.0);
         let dir = std::env::temp_dir().join(format!("diefill-ckpt-lists-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("damaged.ckpt");
