@@ -6,7 +6,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use diefill::bench::BenchConfig;
 use diefill::case::Dimension;
-use diefill::dem::contact::batch::{Batch, LANES, Path};
+use diefill::dem::contact::batch::{LANES, LaneBatch, Path};
 use diefill::dem::contact::thornton_yin::{TangentialHistory, TangentialState};
 use diefill::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use diefill::dem::dim::Dim3;
@@ -90,7 +90,7 @@ fn contact_law(c: &mut Criterion) {
     });
     for path in Path::available() {
         g.bench_function(format!("batch_{path:?}"), |b| {
-            let mut batch = Batch::default();
+            let mut batch = LaneBatch::default();
             b.iter(|| {
                 batch.len = 0;
                 for (i, (k, pc, h)) in cases.iter().enumerate() {
@@ -103,7 +103,7 @@ fn contact_law(c: &mut Criterion) {
         // The law alone: the kernel has no branches, so its cost does not
         // depend on the histories it keeps advancing.
         g.bench_function(format!("kernel_only_{path:?}"), |b| {
-            let mut batch = Batch::default();
+            let mut batch = LaneBatch::default();
             for (i, (k, pc, h)) in cases.iter().enumerate() {
                 batch.push(i as u32, 0.0, k, pc, h);
             }

@@ -24,7 +24,7 @@
 use crate::case::{Case, Dimension, WallShape};
 use crate::cfd::GasPhase;
 use crate::cfd::solver::StepReport;
-use crate::dem::contact::batch::{Batch, Body, LANES};
+use crate::dem::contact::batch::{Body, LANES, LaneBatch};
 use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::{PairConstants, PairTable};
@@ -279,7 +279,7 @@ struct WallSlot<D: Dim> {
 
 /// Kinematics of the pair (i, j) with separation `d` = x_j − x_i: the unit
 /// normal, overlap, and the normal and tangential surface increments over
-/// the last step from the half-step velocities. [`Batch`] forms the same
+/// the last step from the half-step velocities. [`LaneBatch`] forms the same
 /// for the pairs it takes, operation for operation.
 #[inline]
 fn pair_kinematics<D: Dim>(
@@ -415,17 +415,17 @@ thread_local! {
     /// One batch per thread, kept from task to task and step to step: a
     /// batch built per task cost two passes over its 17 KiB (building it
     /// and moving it into place) for every task of every step.
-    static BATCH: RefCell<Batch> = RefCell::new(Batch::default());
+    static BATCH: RefCell<LaneBatch> = RefCell::new(LaneBatch::default());
 }
 
 /// Run `f` with this thread's batch, emptied and set to the constants
-/// `pc` and the bodies `body` (see [`Batch::use_constants`] and
-/// [`Batch::use_bodies`]). `f` must not start parallel work (a task
+/// `pc` and the bodies `body` (see [`LaneBatch::use_constants`] and
+/// [`LaneBatch::use_bodies`]). `f` must not start parallel work (a task
 /// stolen meanwhile would find the batch taken).
 fn with_batch<R>(
     pc: Option<&PairConstants>,
     body: Option<Body>,
-    f: impl FnOnce(&mut Batch) -> R,
+    f: impl FnOnce(&mut LaneBatch) -> R,
 ) -> R {
     BATCH.with_borrow_mut(|batch| {
         batch.use_constants(pc);
@@ -819,7 +819,7 @@ impl Bands {
 }
 
 /// A lane's task-local pair, whether its contact was active, and the
-/// place of its new record, in one `u32` of [`Batch::index`] (pair and
+/// place of its new record, in one `u32` of [`LaneBatch::index`] (pair and
 /// place are below [`TASK_PAIRS`]).
 #[inline(always)]
 fn lane_index(k: usize, active: bool, place: usize) -> u32 {
@@ -839,7 +839,7 @@ fn lane_parts(index: u32) -> (usize, bool, usize) {
 /// [`lane_index`]); empties it.
 #[inline]
 fn finish_pairs<D: Dim>(
-    batch: &mut Batch,
+    batch: &mut LaneBatch,
     dt: f64,
     inv_dt: f64,
     cursor: &mut Cursor<D::V>,
@@ -885,7 +885,7 @@ fn finish_pairs<D: Dim>(
 
 /// One task's batch, pairs, records, slots and live words.
 type TaskArgs<'a, D> = (
-    &'a mut Batch,
+    &'a mut LaneBatch,
     &'a [Pair],
     &'a mut [ContactHistory<<D as Dim>::V>],
     &'a mut [PairSlot<D>],
@@ -911,7 +911,7 @@ impl<D: Dim> WallStage<'_, D> {
     #[inline]
     fn lanes(
         &self,
-        batch: &mut Batch,
+        batch: &mut LaneBatch,
         cands: &[WallPair],
         hist: &mut [ContactHistory<D::V>],
         slots: &mut [WallSlot<D>],
@@ -2077,7 +2077,7 @@ mod tests {
     /// pair of a flowing lattice (contacts loading, unloading, forming and
     /// breaking, pairs apart), with every kernel variant the CPU has, and
     /// with R* and m* formed per pair or set once for the one body size
-    /// (`Batch::use_bodies`).
+    /// (`LaneBatch::use_bodies`).
     #[test]
     fn batched_pairs_match_evaluate_bitwise() {
         let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
@@ -2096,7 +2096,7 @@ mod tests {
             for (path, body) in Path::available().flat_map(|p| [(p, None), (p, body)]) {
                 let aligned = nl.pair_hist.to_aligned();
                 for (pairs, hist) in nl.pairs.chunks(LANES).zip(aligned.chunks(LANES)) {
-                    let mut b = Batch::default();
+                    let mut b = LaneBatch::default();
                     b.use_bodies(body);
                     for (k, (q, h)) in pairs.iter().zip(hist).enumerate() {
                         let (i, j) = (q.first as usize, q.second as usize);

@@ -6,10 +6,10 @@
 //! branches (loading, unloading, reloading, the friction cap, the no-slip
 //! test, the axis update) depend on each contact's history and are hard to
 //! predict, and nearly every contact needs a cube root. Here the caller
-//! collects contacts into a [`Batch`] and the kernel evaluates every branch
-//! for all lanes and picks the result with selects: [`Batch::push`] +
-//! [`Batch::run`] take touching contacts whose kinematics the caller formed
-//! (the wall loop); [`Batch::push_pair`] + [`Batch::run_pairs`] take
+//! collects contacts into a [`LaneBatch`] and the kernel evaluates every branch
+//! for all lanes and picks the result with selects: [`LaneBatch::push`] +
+//! [`LaneBatch::run`] take touching contacts whose kinematics the caller formed
+//! (the wall loop); [`LaneBatch::push_pair`] + [`LaneBatch::run_pairs`] take
 //! particle pairs that may touch and form their kinematics in the kernel
 //! too (the pair loop), leaving the lanes that turn out apart to
 //! `evaluate`. Each lane performs exactly the
@@ -49,7 +49,7 @@ const RELOADING: f64 = 2.0;
 /// Touching contacts of one batch, struct-of-arrays; vectors by component
 /// (only the first `V::DIM` are used).
 #[derive(Debug, Clone)]
-pub struct Batch {
+pub struct LaneBatch {
     pub len: usize,
     /// Caller's index of each lane's contact.
     pub index: [u32; LANES],
@@ -87,11 +87,11 @@ pub struct Batch {
     st: Stages,
     dt: f64,
     /// Every pair has the constants already in the lanes (see
-    /// [`Batch::use_constants`]); `push_pair` does not store them.
+    /// [`LaneBatch::use_constants`]); `push_pair` does not store them.
     uniform: bool,
     /// Every body of the pairs is the same [`Body`]: its radius and mass,
     /// and R* and m*, are already in the lanes (see
-    /// [`Batch::use_bodies`]); `push_pair` does not store them, nor the
+    /// [`LaneBatch::use_bodies`]); `push_pair` does not store them, nor the
     /// kernel form R* and m*.
     same_bodies: bool,
 }
@@ -123,7 +123,7 @@ struct Stages {
     sliding: [f64; LANES],
 }
 
-impl Default for Batch {
+impl Default for LaneBatch {
     /// Every lane a benign touching contact (unit spheres overlapping by
     /// 0.2, unit constants), so that the padding lanes of the first
     /// batches compute finite values (see `kernel`).
@@ -131,7 +131,7 @@ impl Default for Batch {
         let z = [0.0; LANES];
         let one = [1.0; LANES];
         let x = [one, z, z];
-        Batch {
+        LaneBatch {
             len: 0,
             index: [0; LANES],
             aux: z,
@@ -217,7 +217,7 @@ fn put<V: Vector>(a: &mut [[f64; LANES]; 3], l: usize, v: V) {
     }
 }
 
-impl Batch {
+impl LaneBatch {
     /// Empty the batch and set it for pairs that all have the
     /// (non-adhesive) constants `pc`, as when every particle is of one
     /// material: the constants are stored in every lane once, not once per
@@ -543,13 +543,13 @@ impl Path {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-unsafe fn kernel_avx512<const K: usize>(b: &mut Batch, pairs: bool) {
+unsafe fn kernel_avx512<const K: usize>(b: &mut LaneBatch, pairs: bool) {
     kernel::<K>(b, pairs)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn kernel_avx2<const K: usize>(b: &mut Batch, pairs: bool) {
+unsafe fn kernel_avx2<const K: usize>(b: &mut LaneBatch, pairs: bool) {
     kernel::<K>(b, pairs)
 }
 
@@ -620,7 +620,7 @@ fn cross_av<const K: usize>(w: &[f64; 3], r: &[f64; K]) -> [f64; K] {
 }
 
 #[inline(always)]
-fn kernel<const K: usize>(b: &mut Batch, pairs: bool) {
+fn kernel<const K: usize>(b: &mut LaneBatch, pairs: bool) {
     // The lanes evaluated: `len` rounded up to whole vectors of 8 lanes
     // (two AVX2 or one AVX-512 vector). With the count a constant, each
     // pass is whole vectors only; a loop to `len` kept a scalar remainder
@@ -638,7 +638,7 @@ fn kernel<const K: usize>(b: &mut Batch, pairs: bool) {
 }
 
 #[inline(always)]
-fn passes<const K: usize, const N: usize>(b: &mut Batch, pairs: bool) {
+fn passes<const K: usize, const N: usize>(b: &mut LaneBatch, pairs: bool) {
     if pairs {
         if b.same_bodies {
             pair_kinematics::<K, N, true>(b);
@@ -650,9 +650,9 @@ fn passes<const K: usize, const N: usize>(b: &mut Batch, pairs: bool) {
 }
 
 /// The pair loop's kinematics (world.rs) for every lane; with `SAME`
-/// (see [`Batch::use_bodies`]) R* and m* are in the lanes already.
+/// (see [`LaneBatch::use_bodies`]) R* and m* are in the lanes already.
 #[inline(always)]
-fn pair_kinematics<const K: usize, const N: usize, const SAME: bool>(b: &mut Batch) {
+fn pair_kinematics<const K: usize, const N: usize, const SAME: bool>(b: &mut LaneBatch) {
     let dt = b.dt;
     for l in 0..N {
         let d: [f64; K] = std::array::from_fn(|c| b.separation[c][l]);
@@ -698,7 +698,7 @@ fn pair_kinematics<const K: usize, const N: usize, const SAME: bool>(b: &mut Bat
 /// ended; short passes let consecutive groups overlap. The intermediate
 /// values pass through [`Stages`] (in L1), which changes no bit.
 #[inline(always)]
-fn law<const K: usize, const N: usize>(b: &mut Batch, pairs: bool) {
+fn law<const K: usize, const N: usize>(b: &mut LaneBatch, pairs: bool) {
     // 1. TangentialHistory::rotate_for_advance (the force) and Hertz.
     for l in 0..N {
         let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
@@ -996,7 +996,7 @@ mod tests {
                 let count = 1 + it % LANES;
                 let mut cases: Vec<_> = (0..count).map(|_| case::<V>(&mut r)).collect();
                 for _step in 0..4 {
-                    let mut b = Batch::default();
+                    let mut b = LaneBatch::default();
                     for (i, (k, pc, h)) in cases.iter().enumerate() {
                         b.push(i as u32, 0.0, k, pc, h);
                     }
