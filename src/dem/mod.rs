@@ -1,6 +1,7 @@
 //! Soft-sphere DEM: particles, contact laws, neighbour search, time step
 //! and the stepper (physics.md §1).
 
+mod buffers;
 pub mod contact;
 pub mod dim;
 pub mod material;

@@ -22,6 +22,7 @@
 //! same for any thread count. Buffers are reused between rebuilds, so a
 //! rebuild allocates only when a list outgrows its previous capacity.
 
+use crate::dem::buffers::reserve_total;
 use crate::dem::contact::ContactHistory;
 use crate::dem::dim::{Dim, Vector};
 use crate::dem::pair_history::PairHistories;
@@ -906,15 +907,6 @@ fn old_keys<T: Sync>(list: &[T], key: impl Fn(&T) -> u64 + Sync, out: &mut Vec<(
     if !out.par_windows(2).all(|w| w[0].0 < w[1].0) {
         // Keys are unique, so the unstable sort's order is the only one.
         out.par_sort_unstable_by_key(|&(key, _)| key);
-    }
-}
-
-/// Make room for `n` entries in all; a buffer that must grow gets half as
-/// much again to spare, so that a list whose length fluctuates around its
-/// working size stops reallocating.
-pub(crate) fn reserve_total<T>(v: &mut Vec<T>, n: usize) {
-    if v.capacity() < n {
-        v.reserve(n + n / 2 - v.len());
     }
 }
 

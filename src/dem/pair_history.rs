@@ -27,10 +27,10 @@
 //! A checkpoint holds one record per listed pair (the serialised form),
 //! so it does not depend on this layout.
 
+use crate::dem::buffers::reserve_total;
 use crate::dem::contact::ContactHistory;
 use crate::dem::contact::batch::LANES;
 use crate::dem::dim::Vector;
-use crate::dem::neighbour::reserve_total;
 use rayon::prelude::*;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::mem::MaybeUninit;

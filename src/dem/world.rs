@@ -24,11 +24,12 @@
 use crate::case::{Case, Dimension, WallShape};
 use crate::cfd::GasPhase;
 use crate::cfd::solver::StepReport;
+use crate::dem::buffers::reserve_total;
 use crate::dem::contact::batch::{Body, LANES, LaneBatch};
 use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::{PairConstants, PairTable};
-use crate::dem::neighbour::{NeighbourList, Pair, WallPair, reserve_total};
+use crate::dem::neighbour::{NeighbourList, Pair, WallPair};
 use crate::dem::pair_history::{Cursor, REGION, stored};
 use crate::dem::particles::Particles;
 use crate::dem::team::{ChunksMut, Column, SharedSlice, Team};
