@@ -536,7 +536,7 @@ mod tests {
             flow: false,
             v0: V0_SETTLE,
         };
-        assert!(cfg.particles() > crate::dem::world::PARALLEL_MIN);
+        assert!(cfg.particles() > crate::dem::par::PARALLEL_MIN);
         let run = |threads, rebuild_every| RunConfig {
             steps: 100,
             threads: Some(threads),

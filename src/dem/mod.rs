@@ -7,7 +7,7 @@ pub mod dim;
 pub mod material;
 pub mod neighbour;
 pub mod pair_history;
+pub mod par;
 pub mod particles;
-pub mod team;
 pub mod timestep;
 pub mod world;

@@ -427,9 +427,9 @@ impl<D: Dim> NeighbourList<D> {
         self.stale(p, walls, t)
             || (0..p.len())
                 .into_par_iter()
-                .step_by(crate::dem::world::PARALLEL_MIN)
+                .step_by(crate::dem::par::PARALLEL_MIN)
                 .any(|a| {
-                    let b = (a + crate::dem::world::PARALLEL_MIN).min(p.len());
+                    let b = (a + crate::dem::par::PARALLEL_MIN).min(p.len());
                     self.moved_past_half_skin(p, a..b, periodic)
                 })
     }

@@ -31,8 +31,8 @@ use crate::dem::dim::{Angular, Dim, Vector};
 use crate::dem::material::{PairConstants, PairTable};
 use crate::dem::neighbour::{NeighbourList, Pair, WallPair};
 use crate::dem::pair_history::{Cursor, REGION, stored};
+use crate::dem::par::{ChunksMut, Column, PARALLEL_MIN, PARALLEL_MIN_WALLS, SharedSlice, Team};
 use crate::dem::particles::Particles;
-use crate::dem::team::{ChunksMut, Column, SharedSlice, Team};
 use crate::dem::timestep::case_rayleigh_step;
 use crate::geometry::periodic::{PeriodicAxis, separation};
 use crate::geometry::wall::Wall;
@@ -77,17 +77,6 @@ pub struct World<D: Dim> {
     /// filling stage starts (settling runs without gas).
     pub gas: Option<GasPhase>,
 }
-
-/// Loops shorter than this run on the calling thread: handing a few hundred
-/// contacts to other threads costs more than it saves. (The run loop itself
-/// executes on a pool worker, so an unsplit parallel loop never wakes the
-/// pool.)
-pub const PARALLEL_MIN: usize = 2048;
-
-/// The same for the wall loop, whose candidates cost several times a pair's
-/// (the wall's proximity and velocity per candidate): the few thousand
-/// wall candidates of a die or a benchmark box are worth splitting.
-pub const PARALLEL_MIN_WALLS: usize = 256;
 
 /// Neighbour skin as a fraction of the largest particle diameter.
 pub const SKIN_FRACTION: f64 = 0.1;
