@@ -34,7 +34,8 @@ use crate::case::{
     Case, Damping, Dimension, Material, OutputSpec, ParticleSpec, WallShape, WallSpec,
 };
 use crate::dem::dim::{Dim, Dim2, Dim3, Vector};
-use crate::dem::world::{SetupError, StepError, Stepper, World};
+use crate::dem::step::Stepper;
+use crate::dem::world::{SetupError, StepError, World};
 use crate::geometry::periodic::separation;
 use glam::DVec3;
 use serde_json::{Value, json};

@@ -22,7 +22,8 @@ use crate::analysis::report::{
 };
 use crate::case::{Case, CaseError, Dimension, load_case};
 use crate::dem::dim::{Dim, Dim2, Dim3, Vector};
-use crate::dem::world::{SetupError, StepError, Stepper, World};
+use crate::dem::step::Stepper;
+use crate::dem::world::{SetupError, StepError, World};
 use crate::geometry::wall::Wall;
 use crate::output::atomic::write_atomic;
 use crate::output::checkpoint::{self, AnyWorld, Checkpoint, FORMAT_VERSION, ObserverState, Stage};

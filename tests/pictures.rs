@@ -9,7 +9,8 @@
 //! — what the run loop does once it is wired to the output.
 
 use diefill::dem::dim::Dim;
-use diefill::dem::world::{Stepper, World};
+use diefill::dem::step::Stepper;
+use diefill::dem::world::World;
 use diefill::output::checkpoint::{self, AnyWorld};
 use diefill::output::frames::{FrameOptions, FrameWriter};
 use diefill::output::plot::write_plots;

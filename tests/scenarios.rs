@@ -385,7 +385,8 @@ fn suction_punch_moves_and_stops_at_the_die_floor() {
 #[test]
 fn thin_slice_wraps_and_contacts_cross_the_boundary() {
     use diefill::dem::dim::Dim3;
-    use diefill::dem::world::{Stepper, World};
+    use diefill::dem::step::Stepper;
+    use diefill::dem::world::World;
     let text = r#"
 dimension = "3d"
 gravity = [0.0, 0.0, 0.0]

@@ -9,5 +9,6 @@ pub mod neighbour;
 pub mod pair_history;
 pub mod par;
 pub mod particles;
+pub mod step;
 pub mod timestep;
 pub mod world;

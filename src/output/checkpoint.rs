@@ -163,7 +163,7 @@ mod tests {
         use crate::bench::BenchConfig;
         use crate::case::Dimension;
         use crate::dem::pair_history::PairHistories;
-        use crate::dem::world::Stepper;
+        use crate::dem::step::Stepper;
         let cfg = BenchConfig::for_particles(Dimension::Three, 1000, false);
         let mut w = cfg.world::<Dim3>().unwrap();
         Stepper::new().step(&mut w).unwrap();

@@ -280,7 +280,7 @@ impl FrameWriter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::world::Stepper;
+    use crate::dem::step::Stepper;
     use crate::output::snapshot::ColourBy;
     use crate::output::testkit::heap;
 

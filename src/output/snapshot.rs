@@ -894,7 +894,7 @@ pub fn render(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::world::Stepper;
+    use crate::dem::step::Stepper;
     use crate::output::render::{CATEGORICAL, ink};
     use crate::output::testkit::*;
 

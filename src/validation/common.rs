@@ -12,7 +12,8 @@ use crate::case::{
     Case, Damping, Dimension, Material, OutputSpec, ParticleSpec, WallShape, WallSpec,
 };
 use crate::dem::dim::{Dim, Vector};
-use crate::dem::world::{StepError, Stepper, World};
+use crate::dem::step::Stepper;
+use crate::dem::world::{StepError, World};
 use glam::DVec3;
 
 /// Standard gravity used by the checks (m/s²).

@@ -3,7 +3,7 @@
 //!
 //! Every check drives the real code path — a typed [`Case`](crate::case::Case)
 //! built here, [`World::from_case`](crate::dem::world::World::from_case), the
-//! [`Stepper`](crate::dem::world::Stepper), the gas phase's coupling step
+//! [`Stepper`](crate::dem::step::Stepper), the gas phase's coupling step
 //! [`GasPhase::couple`](crate::cfd::GasPhase::couple) — or, for
 //! quasi-static laws, the contact law functions themselves, and compares
 //! one measured number with a published or analytical reference.

@@ -1,5 +1,5 @@
-//! Slices shared by the items of one team loop, for the band pipeline,
-//! whose items hand results to later items.
+//! Slices shared by the items of one team loop, for the band pipeline
+//! (see [`super::bands`]), whose items hand results to later items.
 
 use std::marker::PhantomData;
 
@@ -7,7 +7,7 @@ use std::marker::PhantomData;
 /// the loop's schedule keeps apart in time: an item may take a range for
 /// writing, or read elements, that no item running at the same time
 /// writes. For loops whose items hand results to later items (see
-/// [`crate::dem::world`]'s band pipeline), where a chunk per item
+/// [`super::bands`]), where a chunk per item
 /// ([`ChunksMut`](super::ChunksMut)) cannot say who reads what.
 pub struct SharedSlice<'a, T> {
     ptr: *mut T,
@@ -72,7 +72,7 @@ impl<'a, T> SharedSlice<'a, T> {
 
 /// A slice to read by index while other parts of it are written: what a
 /// pair task reads of the particles, which the step's pipeline moves band
-/// by band meanwhile (see [`crate::dem::world`]). No reference to the
+/// by band meanwhile (see [`super::bands`]). No reference to the
 /// whole slice exists, only to each element read, and the schedule keeps
 /// the elements read apart from those written. Reads are bounds-checked.
 pub struct Column<'a, T> {
