@@ -29,8 +29,13 @@ use crate::dem::pair_history::PairHistories;
 use crate::dem::particles::Particles;
 use crate::geometry::periodic::{PeriodicAxis, separation};
 use crate::geometry::wall::Wall;
+use cell_grid::{CellGrid, candidate_runs};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+mod cell_grid;
+#[cfg(test)]
+mod tests;
 
 /// A candidate particle pair: storage indices, `first` having the lower id.
 /// Its key (lower id, higher id) is read from the ids when needed: the pair
@@ -69,7 +74,7 @@ pub type AdjEntry = u32;
 /// Which version of the lists a [`NeighbourList`] holds: a number no other
 /// list in the process has had, renewed at every rebuild, and fresh for a
 /// clone or a list read from a checkpoint. The stepper plans its pair
-/// stage for the lists at hand (see `Bands` in [`crate::dem::world`]);
+/// stage for the lists at hand (see `Bands` in [`crate::dem::par`]);
 /// this stamp says whether they are still the lists it planned for.
 #[derive(Debug)]
 pub struct Generation(u64);
@@ -170,110 +175,6 @@ impl<D: Dim> Default for Scratch<D> {
             pair_offsets: vec![],
             near_walls: vec![],
             seen: vec![],
-        }
-    }
-}
-
-/// The linked-cell grid over the particles' bounding box (the periodic axis
-/// spans its period).
-struct Grid {
-    dim: usize,
-    lo: [f64; 3],
-    cs: [f64; 3],
-    nc: [usize; 3],
-}
-
-impl Grid {
-    fn new<D: Dim>(p: &Particles<D>, periodic: &Option<PeriodicAxis>, skin: f64) -> Grid {
-        let n = p.len();
-        let dim = D::V::DIM;
-        let rmax = p.radius.iter().cloned().fold(0.0, f64::max);
-        let mut h = 2.0 * rmax + skin;
-        let mut lo = [0.0f64; 3];
-        let mut ext = [0.0f64; 3];
-        for k in 0..dim {
-            let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
-            for x in &p.pos {
-                a = a.min(x.get(k));
-                b = b.max(x.get(k));
-            }
-            lo[k] = a;
-            ext[k] = b - a;
-            if let Some(per) = periodic
-                && per.axis == k
-            {
-                lo[k] = per.min;
-                ext[k] = per.length();
-            }
-        }
-        // Cell counts, enlarging cells if a sparse domain would need too many.
-        let mut nc = [1usize; 3];
-        let mut cs = [1.0f64; 3];
-        loop {
-            for k in 0..dim {
-                let per = periodic.map(|q| q.axis == k).unwrap_or(false);
-                if per {
-                    nc[k] = ((ext[k] / h).floor() as usize).max(1);
-                    cs[k] = ext[k] / nc[k] as f64;
-                } else {
-                    nc[k] = (ext[k] / h).floor() as usize + 1;
-                    cs[k] = h;
-                }
-            }
-            let total = nc[0] as u128 * nc[1] as u128 * nc[2] as u128;
-            if total <= (4 * n + 64) as u128 {
-                break;
-            }
-            h *= 1.5;
-        }
-        Grid { dim, lo, cs, nc }
-    }
-
-    fn total(&self) -> usize {
-        self.nc[0] * self.nc[1] * self.nc[2]
-    }
-
-    /// The cell coordinate along axis k. The conversion truncates, which
-    /// for the non-negative values it is given is the floor (and a call to
-    /// `floor` is a library call on the baseline target).
-    fn coord<V: Vector>(&self, x: V, k: usize) -> usize {
-        (((x.get(k) - self.lo[k]) / self.cs[k]).max(0.0) as usize).min(self.nc[k] - 1)
-    }
-
-    fn coords<V: Vector>(&self, x: V) -> [usize; 3] {
-        let mut c = [0usize; 3];
-        for (k, ck) in c.iter_mut().enumerate().take(self.dim) {
-            *ck = self.coord(x, k);
-        }
-        c
-    }
-
-    fn index(&self, c: [usize; 3]) -> usize {
-        (c[2] * self.nc[1] + c[1]) * self.nc[0] + c[0]
-    }
-
-    /// Bucket the particles by cell: `cell_of`, the CSR `cell_start` and
-    /// `sorted` (storage indices by cell, in storage order within a cell).
-    fn bucket<D: Dim>(&self, p: &Particles<D>, s: &mut Scratch<D>) {
-        let n = p.len();
-        let total = self.total();
-        s.cell_of.clear();
-        s.cell_start.clear();
-        s.cell_start.resize(total + 1, 0);
-        for x in &p.pos {
-            let ci = self.index(self.coords(*x));
-            s.cell_of.push(ci as u32);
-            s.cell_start[ci + 1] += 1;
-        }
-        running_sum(&mut s.cell_start);
-        s.sorted.clear();
-        s.sorted.resize(n, 0);
-        s.cursor.clear();
-        s.cursor.extend_from_slice(&s.cell_start);
-        for i in 0..n {
-            let ci = s.cell_of[i] as usize;
-            s.sorted[s.cursor[ci] as usize] = i as u32;
-            s.cursor[ci] += 1;
         }
     }
 }
@@ -498,7 +399,7 @@ impl<D: Dim> NeighbourList<D> {
         // The grid of this rebuild; after the reordering, its buckets are
         // runs of consecutive storage indices (`sorted` is the identity).
         let grid = (n > 0).then(|| {
-            let grid = Grid::new(p, periodic, self.skin);
+            let grid = CellGrid::new(p, periodic, self.skin);
             grid.bucket(p, &mut s);
             if s.sorted.iter().enumerate().any(|(k, &i)| k as u32 != i) {
                 permute_particles(p, &s.sorted, &mut s.seen);
@@ -663,7 +564,7 @@ impl<D: Dim> NeighbourList<D> {
         &self,
         p: &Particles<D>,
         periodic: &Option<PeriodicAxis>,
-        grid: &Grid,
+        grid: &CellGrid,
         s: &mut Scratch<D>,
     ) {
         let n = p.len();
@@ -768,72 +669,6 @@ impl<D: Dim> NeighbourList<D> {
         let key = |q: &Pair| storage_key(q.first, q.second);
         if !s.pairs.par_windows(2).all(|w| key(&w[0]) < key(&w[1])) {
             s.pairs.par_sort_unstable_by_key(key);
-        }
-    }
-}
-
-/// Visit `f(lo, hi)` the runs of storage indices lo..hi that hold
-/// particle i's candidate partners j > i: the particles of the 3^D cells
-/// around i's cell (at `x`), in cell order. Along a non-periodic x the
-/// three cells of one row are consecutive cells, hence one run; along a
-/// periodic x each cell is its own.
-#[inline(always)]
-fn candidate_runs<V: Vector>(
-    grid: &Grid,
-    periodic: &Option<PeriodicAxis>,
-    cell_start: &[u32],
-    i: usize,
-    x: V,
-    mut f: impl FnMut(usize, usize),
-) {
-    let nc = grid.nc;
-    let periodic_k = periodic.map(|q| q.axis);
-    // The neighbouring cells along axis k (the periodic axis wraps).
-    let range = |c: usize, k: usize| -> ([usize; 3], usize) {
-        let m = nc[k];
-        if periodic_k == Some(k) {
-            if m >= 3 {
-                ([(c + m - 1) % m, c, (c + 1) % m], 3)
-            } else if m == 2 {
-                ([0, 1, 0], 2)
-            } else {
-                ([0, 0, 0], 1)
-            }
-        } else {
-            let (a, b) = (c.saturating_sub(1), (c + 1).min(m - 1));
-            ([a, a + 1, a + 2], b - a + 1)
-        }
-    };
-    let c = grid.coords(x);
-    let (rx, lx) = range(c[0], 0);
-    let (ry, ly) = range(c[1], 1);
-    let (rz, lz) = if grid.dim == 3 {
-        range(c[2], 2)
-    } else {
-        ([0, 0, 0], 1)
-    };
-    let mut visit = |first: usize, last: usize| {
-        // Storage index = cell slot: only j > i can pair, so the cells
-        // before i's are passed over whole.
-        let lo = (cell_start[first] as usize).max(i + 1);
-        let hi = cell_start[last + 1] as usize;
-        if lo < hi {
-            f(lo, hi);
-        }
-    };
-    for &cz in &rz[..lz] {
-        for &cy in &ry[..ly] {
-            if periodic_k != Some(0) {
-                visit(
-                    grid.index([rx[0], cy, cz]),
-                    grid.index([rx[lx - 1], cy, cz]),
-                );
-            } else {
-                for &cx in &rx[..lx] {
-                    let ci = grid.index([cx, cy, cz]);
-                    visit(ci, ci);
-                }
-            }
         }
     }
 }
@@ -952,277 +787,4 @@ fn merge_history<V: Vector>(
     // SAFETY: the blocks cover entries 0..new_len of the spare capacity,
     // and every entry of every block was written above.
     unsafe { new_hist.set_len(new_len) };
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::dem::dim::Dim3;
-    use crate::geometry::wall::Shape;
-    use glam::DVec3;
-
-    /// Uniform numbers in [0, 1) from a fixed seed (a 64-bit LCG).
-    fn uniform(seed: u64) -> impl FnMut() -> f64 {
-        let mut state = seed;
-        move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
-
-    /// A fixed plane z = `z` facing up.
-    fn floor(z: f64) -> Wall<DVec3> {
-        Wall {
-            shape: Shape::Plane {
-                point: DVec3::new(0.0, 0.0, z),
-                normal: DVec3::Z,
-            },
-            material: 0,
-            velocity: DVec3::ZERO,
-            start_time: 0.0,
-            stop_time: f64::INFINITY,
-            remove_at: f64::INFINITY,
-        }
-    }
-
-    /// A list's generation is its own: a clone, a list read back from a
-    /// checkpoint and a rebuilt list each get a new one.
-    #[test]
-    fn generations_are_never_shared() {
-        let mut nl = NeighbourList::<Dim3>::new(1e-4);
-        let first = nl.generation();
-        let clone = nl.clone();
-        assert_ne!(clone.generation(), first);
-        let text = serde_json::to_string(&nl).unwrap();
-        let read: NeighbourList<Dim3> = serde_json::from_str(&text).unwrap();
-        assert_ne!(read.generation(), first);
-        assert_ne!(read.generation(), clone.generation());
-        assert_eq!(nl.generation(), first, "reading leaves the original's");
-        nl.renew_generation();
-        assert_ne!(nl.generation(), first);
-    }
-
-    /// The merge gives each new key the history of the same old key and a
-    /// fresh one to a key that is new; old keys that are gone are passed
-    /// over.
-    #[test]
-    fn merge_history_matches_keys() {
-        let hist = |f: f64| ContactHistory::<DVec3> {
-            active: true,
-            normal_force: f,
-            ..Default::default()
-        };
-        let old_hist = vec![hist(1.0), hist(2.0), hist(3.0), hist(4.0)];
-        let mut old = vec![];
-        old_keys(&[9u64, 2, 5, 7], |&k| k, &mut old);
-        assert_eq!(old, vec![(2, 1), (5, 2), (7, 3), (9, 0)]);
-        let mut new_hist = vec![];
-        let new = [1u64, 5, 6, 9];
-        merge_history(&old, &old_hist, 4, |m| new[m], &mut new_hist);
-        let forces: Vec<f64> = new_hist.iter().map(|h| h.normal_force).collect();
-        assert_eq!(forces, vec![0.0, 3.0, 0.0, 1.0]);
-        assert_eq!(new_hist[0], ContactHistory::default());
-    }
-
-    /// Across a rebuild that reorders the storage, every pair and wall
-    /// pair that is still a candidate keeps its own history (found by the
-    /// particles' ids), and every new candidate starts fresh.
-    #[test]
-    fn histories_follow_their_pairs_through_a_reordering() {
-        let mut p = Particles::<Dim3>::default();
-        let mut rnd = uniform(99);
-        for id in 0..800 {
-            let x = DVec3::new(rnd() * 0.02, rnd() * 0.02, rnd() * 0.01);
-            p.push(id, x, DVec3::ZERO, DVec3::ZERO, 3e-4, 1000.0, 0);
-        }
-        let walls = [floor(0.0)];
-        let mut nl = NeighbourList::<Dim3>::new(4e-4);
-        nl.rebuild(&mut p, &walls, 0.0, &None);
-        // A history that names its pair: normal_force from the ids.
-        let pair_mark = |a: u64, b: u64| (a * 1000 + b) as f64;
-        let wall_mark = |a: u64| -(a as f64) - 1.0;
-        let mut old_pairs = std::collections::HashSet::new();
-        let mut hist = nl.pair_hist.to_aligned();
-        for (q, h) in nl.pairs.iter().zip(hist.iter_mut()) {
-            let (a, b) = q.key(&p);
-            *h = ContactHistory {
-                active: true,
-                normal_force: pair_mark(a, b),
-                ..Default::default()
-            };
-            old_pairs.insert((a, b));
-        }
-        nl.pair_hist = PairHistories::from_aligned(&hist);
-        let mut old_walls = std::collections::HashSet::new();
-        for (q, h) in nl.walls.iter().zip(nl.wall_hist.iter_mut()) {
-            let a = q.key(&p).0;
-            *h = ContactHistory {
-                active: true,
-                normal_force: wall_mark(a),
-                ..Default::default()
-            };
-            old_walls.insert(a);
-        }
-        // Move every particle by up to 1.5 cell widths: the cell order
-        // changes, some pairs stay, some go and some are new.
-        let ids_before = p.id.clone();
-        for x in &mut p.pos {
-            *x += DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 2.0e-3;
-        }
-        nl.rebuild(&mut p, &walls, 0.0, &None);
-        assert_ne!(p.id, ids_before, "the storage was not reordered");
-        let (mut kept, mut fresh) = (0, 0);
-        for (q, h) in nl.pairs.iter().zip(&nl.pair_hist.to_aligned()) {
-            let (a, b) = q.key(&p);
-            if old_pairs.contains(&(a, b)) {
-                assert!(h.active && h.normal_force == pair_mark(a, b), "{a}-{b}");
-                kept += 1;
-            } else {
-                assert_eq!(*h, ContactHistory::default(), "{a}-{b}");
-                fresh += 1;
-            }
-        }
-        assert!(kept > 50 && fresh > 50, "kept {kept}, fresh {fresh}");
-        let (mut kept, mut fresh) = (0, 0);
-        for (q, h) in nl.walls.iter().zip(&nl.wall_hist) {
-            let a = q.key(&p).0;
-            if old_walls.contains(&a) {
-                assert!(h.active && h.normal_force == wall_mark(a), "{a}");
-                kept += 1;
-            } else {
-                assert_eq!(*h, ContactHistory::default(), "{a}");
-                fresh += 1;
-            }
-        }
-        assert!(kept > 5 && fresh > 5, "walls: kept {kept}, fresh {fresh}");
-    }
-
-    /// The in-place permutation gives `v[k] = old v[perm[k]]`, as a copy
-    /// through a second array would, for a scrambled permutation with cycles
-    /// of every length and fixed points, and reuses its bit set.
-    #[test]
-    fn in_place_permutation_matches_a_gather() {
-        let n = 1000usize;
-        let mut perm: Vec<u32> = (0..n as u32).collect();
-        let mut state = 7u64;
-        for k in (1..n).rev() {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            if k % 7 != 0 {
-                perm.swap(k, (state >> 33) as usize % (k + 1));
-            }
-        }
-        let old: Vec<u64> = (0..n as u64).map(|k| k * 31 + 5).collect();
-        let want: Vec<u64> = perm.iter().map(|&k| old[k as usize]).collect();
-        let mut seen = vec![0; n.div_ceil(64)];
-        for _ in 0..2 {
-            let mut v = old.clone();
-            permute(&mut v, &perm, &mut seen);
-            assert_eq!(v, want);
-        }
-    }
-
-    /// The linked-cell search finds exactly the pairs an O(N²) search finds,
-    /// with and without a periodic axis (along z and along x, where a row
-    /// of cells is not one run), for a loose set and for a dense one of
-    /// small and large spheres in which most particles have more than 64
-    /// candidates (the second pass tests them again). The list is in
-    /// storage-key order with the lower id first, and the same on 1 and
-    /// 2 threads.
-    #[test]
-    fn linked_cells_match_brute_force() {
-        let pool = |threads| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-        };
-        let (one, two) = (pool(1), pool(2));
-        for (count, side, r_min, r_span, min_pairs) in [
-            (600, 0.02, 2e-4, 3e-4, 50),
-            (1500, 0.004, 5e-5, 4.5e-4, 20_000),
-        ] {
-            for periodic in [None, Some(2), Some(0)].map(|axis| {
-                axis.map(|axis| PeriodicAxis {
-                    axis,
-                    min: 0.0,
-                    max: if axis == 2 { side / 2.0 } else { side },
-                })
-            }) {
-                let mut p = Particles::<Dim3>::default();
-                let mut rnd = uniform(12345);
-                for id in 0..count {
-                    let x = DVec3::new(rnd() * side, rnd() * side, rnd() * side / 2.0);
-                    let r = r_min + r_span * rnd();
-                    p.push(id, x, DVec3::ZERO, DVec3::ZERO, r, 1000.0, 0);
-                }
-                let mut nl = NeighbourList::<Dim3>::new(1e-4);
-                let mut p2 = p.clone();
-                let mut nl2 = NeighbourList::<Dim3>::new(1e-4);
-                one.install(|| nl.rebuild(&mut p, &[], 0.0, &periodic));
-                two.install(|| nl2.rebuild(&mut p2, &[], 0.0, &periodic));
-                assert_eq!(nl.pairs, nl2.pairs, "1 and 2 threads");
-                assert_eq!(p.id, p2.id);
-                let mut brute = vec![];
-                for i in 0..p.len() {
-                    for j in i + 1..p.len() {
-                        let cut = p.radius[i] + p.radius[j] + 1e-4;
-                        if separation(&periodic, p.pos[i], p.pos[j]).length_squared() < cut * cut {
-                            brute.push((p.id[i].min(p.id[j]), p.id[i].max(p.id[j])));
-                        }
-                    }
-                }
-                brute.sort_unstable();
-                let keys: Vec<u64> = nl
-                    .pairs
-                    .iter()
-                    .map(|q| storage_key(q.first, q.second))
-                    .collect();
-                assert!(keys.windows(2).all(|w| w[0] < w[1]), "storage-key order");
-                assert!(
-                    nl.pairs
-                        .iter()
-                        .all(|q| p.id[q.first as usize] < p.id[q.second as usize])
-                );
-                let mut found: Vec<_> = nl.pairs.iter().map(|q| q.key(&p)).collect();
-                found.sort_unstable();
-                assert_eq!(found, brute, "{count} particles, {periodic:?}");
-                assert!(found.len() > min_pairs, "{count}: {} pairs", found.len());
-            }
-        }
-    }
-
-    /// The wall candidates are every (particle, wall) within the skin,
-    /// in storage order and then by wall, with up to 64 walls (the bits)
-    /// and with more (the serial search).
-    #[test]
-    fn wall_candidates_match_brute_force() {
-        let mut p = Particles::<Dim3>::default();
-        for id in 0..500u64 {
-            let f = id as f64;
-            let x = DVec3::new((f * 0.37).fract(), (f * 0.61).fract(), (f * 0.13).fract()) * 0.01;
-            p.push(id, x, DVec3::ZERO, DVec3::ZERO, 2e-4, 1000.0, 0);
-        }
-        for count in [6, 70] {
-            let walls: Vec<_> = (0..count).map(|k| floor(k as f64 * 1.3e-4)).collect();
-            let mut nl = NeighbourList::<Dim3>::new(1e-4);
-            nl.rebuild(&mut p, &walls, 0.0, &None);
-            let mut brute = vec![];
-            for i in 0..p.len() {
-                for (w, wall) in walls.iter().enumerate() {
-                    if wall.proximity(p.pos[i], 0.0).distance < p.radius[i] + 1e-4 {
-                        brute.push(WallPair {
-                            particle: i as u32,
-                            wall: w as u32,
-                        });
-                    }
-                }
-            }
-            assert_eq!(nl.walls, brute, "{count} walls");
-            assert!(nl.walls.len() > 100, "{count} walls: {}", nl.walls.len());
-        }
-    }
 }
