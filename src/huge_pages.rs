@@ -155,8 +155,11 @@ unsafe impl GlobalAlloc for HugePages {
     #[inline]
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if mapped(&layout) {
+            // SAFETY: `map` has no precondition; a mapping starts on a huge
+            // page, as aligned as `mapped` allows.
             unsafe { map(layout.size()) }
         } else {
+            // SAFETY: the caller's contract for `alloc`, passed on.
             unsafe { System.alloc(layout) }
         }
     }
@@ -164,9 +167,11 @@ unsafe impl GlobalAlloc for HugePages {
     #[inline]
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
         if mapped(&layout) {
-            // A fresh anonymous mapping reads as zeros.
+            // SAFETY: as in `alloc`; a fresh anonymous mapping reads as
+            // zeros.
             unsafe { map(layout.size()) }
         } else {
+            // SAFETY: the caller's contract for `alloc_zeroed`, passed on.
             unsafe { System.alloc_zeroed(layout) }
         }
     }
@@ -177,11 +182,18 @@ unsafe impl GlobalAlloc for HugePages {
         let new_layout = unsafe { Layout::from_size_align_unchecked(new_size, layout.align()) };
         let (old_mapped, new_mapped) = (mapped(&layout), mapped(&new_layout));
         if !old_mapped && !new_mapped {
+            // SAFETY: `ptr` is the system allocator's (a small buffer of
+            // `layout`); the caller's contract for `realloc`, passed on.
             return unsafe { System.realloc(ptr, layout, new_size) };
         }
+        // SAFETY: `ptr` is a mapping of this allocator of `layout.size()`
+        // bytes (both layouts are mapped ones).
         if old_mapped && new_mapped && unsafe { shrink(ptr, layout.size(), new_size) } {
             return ptr;
         }
+        // SAFETY: a fresh buffer of the new layout; the old one, valid for
+        // `layout.size()` bytes, is copied up to the shorter length and
+        // released once, with its own layout.
         unsafe {
             let new = self.alloc(new_layout);
             if !new.is_null() {
@@ -195,8 +207,11 @@ unsafe impl GlobalAlloc for HugePages {
     #[inline]
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         if mapped(&layout) {
+            // SAFETY: a mapped layout's buffer came from `map` (perhaps
+            // shrunk to this size) and is released once.
             unsafe { unmap(ptr, layout.size()) }
         } else {
+            // SAFETY: a small buffer, the system allocator's.
             unsafe { System.dealloc(ptr, layout) }
         }
     }
@@ -213,6 +228,8 @@ mod tests {
         for size in [64, HUGE_MIN, 3 * HUGE_MIN + 12345] {
             let layout_of = |n| Layout::from_size_align(n, 64).unwrap();
             let layout = layout_of(size);
+            // SAFETY: each buffer is used within its size and released
+            // once, with the layout it was last given.
             unsafe {
                 let p = HugePages.alloc_zeroed(layout);
                 assert!(!p.is_null());

@@ -15,9 +15,10 @@ pub struct SharedSlice<'a, T> {
     _life: PhantomData<&'a mut [T]>,
 }
 
-// SAFETY: as for `ChunksMut`; the callers of the unsafe accessors keep
-// concurrent accesses to one element apart.
+// SAFETY: (par 4) as for `ChunksMut`; the callers of the unsafe accessors
+// keep concurrent accesses to one element apart.
 unsafe impl<T: Send + Sync> Sync for SharedSlice<'_, T> {}
+// SAFETY: (par 4) it stands for a `&mut [T]`, shared as `Sync` says.
 unsafe impl<T: Send + Sync> Send for SharedSlice<'_, T> {}
 
 impl<'a, T> SharedSlice<'a, T> {
@@ -36,7 +37,7 @@ impl<'a, T> SharedSlice<'a, T> {
     #[inline(always)]
     pub unsafe fn range_mut(&self, range: std::ops::Range<usize>) -> &'a mut [T] {
         assert!(range.start <= range.end && range.end <= self.len);
-        // SAFETY: in bounds; exclusive by the caller's contract.
+        // SAFETY: (par 4) in bounds; exclusive by the caller's contract.
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.len()) }
     }
 
@@ -50,7 +51,7 @@ impl<'a, T> SharedSlice<'a, T> {
         T: Copy,
     {
         debug_assert!(i < self.len);
-        // SAFETY: the caller's contract.
+        // SAFETY: (par 4) the caller's contract.
         unsafe { self.ptr.add(i).read() }
     }
 }
@@ -89,8 +90,10 @@ impl<T> Clone for Column<'_, T> {
 
 impl<T> Copy for Column<'_, T> {}
 
-// SAFETY: a column only reads, and its creator keeps writes elsewhere.
+// SAFETY: (par 4) a column only reads, and its creator keeps writes
+// elsewhere.
 unsafe impl<T: Sync> Sync for Column<'_, T> {}
+// SAFETY: (par 4) it stands for a `&[T]`, which is `Send` for `T: Sync`.
 unsafe impl<T: Sync> Send for Column<'_, T> {}
 
 impl<'a, T> Column<'a, T> {
@@ -117,8 +120,8 @@ impl<T> std::ops::Index<usize> for Column<'_, T> {
     #[inline(always)]
     fn index(&self, i: usize) -> &T {
         assert!(i < self.len);
-        // SAFETY: in bounds; unwritten by the contract of the column's
-        // creator.
+        // SAFETY: (par 4) in bounds; unwritten by the contract of the
+        // column's creator.
         unsafe { &*self.ptr.add(i) }
     }
 }

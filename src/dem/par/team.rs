@@ -81,11 +81,13 @@ struct Shared {
 /// atomic): it is written only while no claim of any loop is open.
 struct JobCell(std::cell::UnsafeCell<Option<Job>>);
 
-// SAFETY: written by the caller only while no claim is open (before the
-// claim word of a new loop is published, with release ordering) and read
-// by members only while they hold a claim of that loop (after acquiring
-// the claim word).
+// SAFETY: (par 1) written by the caller only while no claim is open
+// (before the claim word of a new loop is published, with release
+// ordering) and read by members only while they hold a claim of that loop
+// (after acquiring the claim word).
 unsafe impl Sync for JobCell {}
+// SAFETY: (par 1) as for `Sync`: the pointer is only ever dereferenced
+// under a claim, whichever thread holds the cell.
 unsafe impl Send for JobCell {}
 
 /// A team of `threads` threads: the caller of [`Team::for_each`] and
@@ -151,12 +153,13 @@ impl Team {
         let generation = self.generation.get().wrapping_add(1);
         self.generation.set(generation);
         let job: &(dyn Fn(usize) + Sync) = &f;
-        // SAFETY: the lifetime is erased for the members; `job` is read
-        // only under a claim of this loop, and this call returns only once
-        // every claim is done, so no member reads it after `f` is gone.
+        // SAFETY: (par 1, par 2) the lifetime is erased for the members;
+        // `job` is read only under a claim of this loop, and this call
+        // returns only once every claim is done, so no member reads it
+        // after `f` is gone.
         let job: Job = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Job>(job) };
-        // SAFETY: no claim of any loop is open (the last loop's claims are
-        // all done), so no member reads the cell now.
+        // SAFETY: (par 1) no claim of any loop is open (the last loop's
+        // claims are all done), so no member reads the cell now.
         unsafe { *s.job.0.get() = Some(job) };
         s.block.store(block, Ordering::Relaxed);
         s.items.store(n, Ordering::Relaxed);
@@ -222,13 +225,16 @@ fn work(s: &Shared, generation: u32) {
             .compare_exchange_weak(word, word + 1, Ordering::Acquire, Ordering::Acquire)
         {
             Ok(_) => {
-                // SAFETY: this thread holds claim `next` of the current
-                // loop, whose caller waits for it before `job` changes.
+                // SAFETY: (par 1) this thread holds claim `next` of the
+                // current loop, whose caller waits for it before `job`
+                // changes.
                 let job = unsafe { (*s.job.0.get()).expect("a loop's body") };
                 let (block, items) = (
                     s.block.load(Ordering::Relaxed),
                     s.items.load(Ordering::Relaxed),
                 );
+                // SAFETY: (par 1, par 2) the body `job` points to outlives
+                // every claim of its loop, and this one is still open.
                 let f = unsafe { &*job };
                 for i in next * block..((next + 1) * block).min(items) {
                     f(i);
@@ -306,9 +312,11 @@ pub struct ChunksMut<'a, T> {
     _life: PhantomData<&'a mut [T]>,
 }
 
-// SAFETY: it hands out disjoint `&mut [T]` to different threads (each
-// chunk once), which is what `&mut [T]: Send` allows.
+// SAFETY: (par 3) it hands out disjoint `&mut [T]` to different threads
+// (each chunk once), which is what `&mut [T]: Send` allows.
 unsafe impl<T: Send> Sync for ChunksMut<'_, T> {}
+// SAFETY: (par 3) it stands for a `&mut [T]`, which is `Send` for
+// `T: Send`.
 unsafe impl<T: Send> Send for ChunksMut<'_, T> {}
 
 impl<'a, T> ChunksMut<'a, T> {
@@ -343,7 +351,7 @@ impl<'a, T: Send> Chunks for ChunksMut<'a, T> {
         let start = c * self.size;
         debug_assert!(start < self.len);
         let len = self.size.min(self.len - start);
-        // SAFETY: in bounds, and chunk `c` is handed out once (the
+        // SAFETY: (par 3) in bounds, and chunk `c` is handed out once (the
         // caller's contract), so no two live slices overlap.
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
     }
@@ -357,7 +365,8 @@ macro_rules! chunks_tuple {
                 [$(self.$index.count()),+].into_iter().min().unwrap_or(0)
             }
             unsafe fn take(&self, c: usize) -> Self::Item {
-                // SAFETY: forwarded contract.
+                // SAFETY: (par 3) forwarded contract: each part's chunk `c`
+                // is taken once.
                 unsafe { ($(self.$index.take(c),)+) }
             }
         }
@@ -374,7 +383,7 @@ impl Team {
     /// saves).
     pub fn for_chunks<P: Chunks>(&self, parts: P, min: usize, f: impl Fn(usize, P::Item) + Sync) {
         let n = parts.count();
-        // SAFETY: both call the body once per index.
+        // SAFETY: (par 1, par 3) both call the body once per index.
         let body = |c| f(c, unsafe { parts.take(c) });
         if n < min {
             (0..n).for_each(body);

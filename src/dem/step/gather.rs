@@ -46,11 +46,12 @@ unsafe fn gather_pairs<D: Dim, const SKIP: bool>(
     let mut ts = D::A::ZERO;
     for &e in entries {
         let pair = (e >> 1) as usize;
-        // SAFETY: the caller's contract (and pair < the list's length).
+        // SAFETY: (par 4d) the caller's contract (and pair < the list's
+        // length).
         if SKIP && unsafe { live.get(pair / LANES) } & (1 << (pair % LANES)) == 0 {
             continue;
         }
-        // SAFETY: as above; the ring index is below its length.
+        // SAFETY: (par 4d) as above; the ring index is below its length.
         let s = unsafe { slots.get(pair & mask) };
         // +force for the first body, −force for the second: the sign bit
         // flipped by the entry's low bit is exactly the negation, so this
