@@ -1,5 +1,15 @@
 //! Soft-sphere DEM: particles, contact laws, neighbour search, time step
 //! and the stepper (physics.md §1).
+//!
+//! The modules form layers; each uses only those of the layers above it
+//! (no import circle):
+//!
+//! 1. `buffers`, `dim`, `material`, `timestep` — leaves;
+//! 2. `particles` (dim), `contact` (dim, material), `par` (buffers);
+//! 3. `pair_history` (buffers, contact, dim);
+//! 4. `neighbour` (buffers, contact, dim, pair_history, par, particles);
+//! 5. `world` — the state (dim, material, neighbour, particles, timestep);
+//! 6. `step` — the stepper, which advances the world (all of the above).
 
 mod buffers;
 pub mod contact;

@@ -179,6 +179,33 @@ impl<D: Dim> Default for Scratch<D> {
     }
 }
 
+impl CellGrid {
+    /// Bucket the particles by cell: `cell_of`, the CSR `cell_start` and
+    /// `sorted` (storage indices by cell, in storage order within a cell).
+    fn bucket<D: Dim>(&self, p: &Particles<D>, s: &mut Scratch<D>) {
+        let n = p.len();
+        let total = self.total();
+        s.cell_of.clear();
+        s.cell_start.clear();
+        s.cell_start.resize(total + 1, 0);
+        for x in &p.pos {
+            let ci = self.index(self.coords(*x));
+            s.cell_of.push(ci as u32);
+            s.cell_start[ci + 1] += 1;
+        }
+        running_sum(&mut s.cell_start);
+        s.sorted.clear();
+        s.sorted.resize(n, 0);
+        s.cursor.clear();
+        s.cursor.extend_from_slice(&s.cell_start);
+        for i in 0..n {
+            let ci = s.cell_of[i] as usize;
+            s.sorted[s.cursor[ci] as usize] = i as u32;
+            s.cursor[ci] += 1;
+        }
+    }
+}
+
 /// `v[k] = old v[perm[k]]`, in place by following the permutation's
 /// cycles (`seen` marks the entries done). No spare copy of the array: at
 /// 200,000 particles the fourteen arrays' copies would be 13 MiB of peak

@@ -1,8 +1,6 @@
-//! The linked-cell grid of a rebuild: the particles bucketed by cell,
-//! and each particle's candidate partners read off the 3^D cells around
-//! its own.
+//! The linked-cell grid of a rebuild: each particle's cell, and its
+//! candidate partners read off the 3^D cells around its own.
 
-use super::{Scratch, running_sum};
 use crate::dem::dim::{Dim, Vector};
 use crate::dem::particles::Particles;
 use crate::geometry::periodic::PeriodicAxis;
@@ -66,7 +64,7 @@ impl CellGrid {
         CellGrid { dim, lo, cs, nc }
     }
 
-    fn total(&self) -> usize {
+    pub(super) fn total(&self) -> usize {
         self.nc[0] * self.nc[1] * self.nc[2]
     }
 
@@ -77,7 +75,7 @@ impl CellGrid {
         (((x.get(k) - self.lo[k]) / self.cs[k]).max(0.0) as usize).min(self.nc[k] - 1)
     }
 
-    fn coords<V: Vector>(&self, x: V) -> [usize; 3] {
+    pub(super) fn coords<V: Vector>(&self, x: V) -> [usize; 3] {
         let mut c = [0usize; 3];
         for (k, ck) in c.iter_mut().enumerate().take(self.dim) {
             *ck = self.coord(x, k);
@@ -85,33 +83,8 @@ impl CellGrid {
         c
     }
 
-    fn index(&self, c: [usize; 3]) -> usize {
+    pub(super) fn index(&self, c: [usize; 3]) -> usize {
         (c[2] * self.nc[1] + c[1]) * self.nc[0] + c[0]
-    }
-
-    /// Bucket the particles by cell: `cell_of`, the CSR `cell_start` and
-    /// `sorted` (storage indices by cell, in storage order within a cell).
-    pub(super) fn bucket<D: Dim>(&self, p: &Particles<D>, s: &mut Scratch<D>) {
-        let n = p.len();
-        let total = self.total();
-        s.cell_of.clear();
-        s.cell_start.clear();
-        s.cell_start.resize(total + 1, 0);
-        for x in &p.pos {
-            let ci = self.index(self.coords(*x));
-            s.cell_of.push(ci as u32);
-            s.cell_start[ci + 1] += 1;
-        }
-        running_sum(&mut s.cell_start);
-        s.sorted.clear();
-        s.sorted.resize(n, 0);
-        s.cursor.clear();
-        s.cursor.extend_from_slice(&s.cell_start);
-        for i in 0..n {
-            let ci = s.cell_of[i] as usize;
-            s.sorted[s.cursor[ci] as usize] = i as u32;
-            s.cursor[ci] += 1;
-        }
     }
 }
 

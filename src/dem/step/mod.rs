@@ -22,6 +22,7 @@
 //! order that depends only on the global ids, the result is bitwise
 //! identical for any number of threads.
 
+mod batch;
 mod gather;
 mod integrate;
 mod neighbour_update;
@@ -36,9 +37,7 @@ pub use timings::StageTimings;
 
 use crate::cfd::solver::StepReport;
 use crate::dem::buffers::reserve_total;
-use crate::dem::contact::batch::{Body, LaneBatch};
 use crate::dem::dim::Dim;
-use crate::dem::material::PairConstants;
 use crate::dem::neighbour::NeighbourList;
 use crate::dem::par::{BandProgress, Bands, Listing, PARALLEL_MIN, Pipeline, SharedSlice, Team};
 use crate::dem::particles::Particles;
@@ -47,34 +46,9 @@ use gather::{GATHER_RUN, Gather};
 use integrate::{FusedMove, Leapfrog, Moves, leapfrog, moved};
 use neighbour_update::update_lists;
 use pair::{BAND_PAIRS, Makeup, Motion, PairSlot, PairStage, PairTasks, TASK_PAIRS};
-use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, AtomicU64};
 use std::time::Instant;
 use wall::{WallSlot, WallStage};
-
-thread_local! {
-    /// One batch per thread, kept from task to task and step to step: a
-    /// batch built per task cost two passes over its 17 KiB (building it
-    /// and moving it into place) for every task of every step.
-    static BATCH: RefCell<LaneBatch> = RefCell::new(LaneBatch::default());
-}
-
-/// Run `f` with this thread's batch (the wall stage's and the pair
-/// stage's), emptied and set to the constants `pc` and the bodies `body`
-/// (see [`LaneBatch::use_constants`] and [`LaneBatch::use_bodies`]). `f`
-/// must not start parallel work (a task stolen meanwhile would find the
-/// batch taken).
-fn with_batch<R>(
-    pc: Option<&PairConstants>,
-    body: Option<Body>,
-    f: impl FnOnce(&mut LaneBatch) -> R,
-) -> R {
-    BATCH.with_borrow_mut(|batch| {
-        batch.use_constants(pc);
-        batch.use_bodies(body);
-        f(batch)
-    })
-}
 
 /// The stepper's team, started with the current rayon pool's thread
 /// count at its first use.

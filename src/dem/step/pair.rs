@@ -3,7 +3,7 @@
 //! [`crate::dem::par::Bands`]); the touching, non-adhesive pairs through
 //! the batched kernel, with their kinematics formed there.
 
-use super::with_batch;
+use super::batch::with_batch;
 use crate::dem::contact::batch::{Body, LANES, LaneBatch};
 use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Dim, Vector};

@@ -5,7 +5,7 @@ use super::pair::{pair_kinematics, same_body};
 use super::*;
 use crate::bench::BenchConfig;
 use crate::case::Dimension;
-use crate::dem::contact::batch::{LANES, Path};
+use crate::dem::contact::batch::{LANES, LaneBatch, Path};
 use crate::dem::contact::{ContactHistory, evaluate};
 use crate::dem::dim::Dim3;
 use crate::dem::pair_history::PairHistories;

@@ -2,7 +2,7 @@
 //! parallel; the touching, non-adhesive candidates through the batched
 //! kernel.
 
-use super::with_batch;
+use super::batch::with_batch;
 use crate::dem::contact::batch::{LANES, LaneBatch};
 use crate::dem::contact::{ContactHistory, ContactKinematics, evaluate};
 use crate::dem::dim::{Dim, Vector};
