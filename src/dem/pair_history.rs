@@ -75,7 +75,7 @@ const HELD: usize = 32;
 /// contact formed early in a region) took 4 % of a 50,000-particle
 /// settling bed's step.
 ///
-/// If more than [`HELD`] are held, the records not yet read move up by the
+/// If more than `HELD` (32) are held, the records not yet read move up by the
 /// region's slack, `len − stored`, to the region's end, and the rest are
 /// read from there. They are then safe until read: each record placed is
 /// either an old one read or one of the `len − stored` pairs without, so

@@ -1,6 +1,6 @@
 //! The band pipeline: the pair stage and the gather of one step as one
 //! team loop, band by band over the pair list, with no barrier between
-//! bands (see [`Bands`] for the schedule, [`Pipeline`] for the waits).
+//! bands (see `Bands` for the schedule, `Pipeline` for the waits).
 //! What an item computes is the stepper's ([`crate::dem::step`]); when it
 //! may run is decided here (see the soundness rules of [`super`]).
 

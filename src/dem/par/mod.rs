@@ -39,7 +39,7 @@
 //! **(par 4) The band schedule keeps writers and readers apart.** The
 //! pipeline's items reach any part of a slice through [`SharedSlice`]
 //! and [`Column`]. Each access is sound because the schedule of
-//! [`Bands`] gives every element at most one writer at a time and no
+//! `Bands` ([`bands`]) gives every element at most one writer at a time and no
 //! reader while it is written:
 //!
 //! - a. pair task k of band b is the only item that writes its pairs'

@@ -3,18 +3,18 @@
 //! (rapier's `PhysicsPipeline`), one file each:
 //!
 //! 1. neighbour update, if the Verlet skin is exceeded
-//!    ([`neighbour_update`]),
+//!    (`neighbour_update.rs`),
 //! 2. particle–wall contact forces, one slot per candidate, in parallel
-//!    ([`wall`]),
+//!    (`wall.rs`),
 //! 3. particle–particle contact forces, one slot per candidate pair, in
-//!    parallel ([`pair`]), and
+//!    parallel (`pair.rs`), and
 //! 4. gather: each particle sums its slots in a fixed (key) order
-//!    ([`gather`]); 3 and 4 alternate band by band over the pair list as
-//!    one pipeline (see [`Bands`]),
+//!    (`gather.rs`); 3 and 4 alternate band by band over the pair list as
+//!    one pipeline (see `Bands` in [`crate::dem::par`]),
 //! 5. gas coupling every n steps ([`crate::cfd`]): void fraction, gas
 //!    step, fluid–particle forces,
 //! 6. (observers look at the world here: positions and forces at time t)
-//! 7. leapfrog integration (physics.md §1, Eq. 2.3–2.4; [`integrate`]),
+//! 7. leapfrog integration (physics.md §1, Eq. 2.3–2.4; `integrate.rs`),
 //!    in vacuum fused into the gather.
 //!
 //! Each stage is timed ([`StageTimings`]). Because every contact is
@@ -176,7 +176,8 @@ impl<D: Dim> Stepper<D> {
     /// Stages 1–4: contact forces at the current time into
     /// `particles.force` / `particles.torque`.
     ///
-    /// The pair stage and the gather run band by band (see [`Bands`]): the
+    /// The pair stage and the gather run band by band (see `Bands` in
+    /// [`crate::dem::par`]): the
     /// pairs of one band, then the sums of the particles that band
     /// completes, which read slots written moments before; on more than
     /// one thread as a pipeline, a band's sums after the next band's
@@ -192,7 +193,7 @@ impl<D: Dim> Stepper<D> {
     /// then [`integrate`](Self::integrate). In vacuum as one pipeline:
     /// the gather moves each particle as soon as it has summed its force,
     /// which is then still in registers (no pair of a later band reads a
-    /// particle of an earlier one, see [`Bands`]), instead of in a pass of
+    /// particle of an earlier one, see `Bands`), instead of in a pass of
     /// its own over every particle, which at 195,000 particles streams
     /// 40 MB a step from memory. With gas, the two stages one after the
     /// other.
@@ -407,7 +408,7 @@ impl<D: Dim> Stepper<D> {
         rep
     }
 
-    /// Forget what the last move found (see [`Moves`]): the next step
+    /// Forget what the last move found (see `Moves`): the next step
     /// reads every position to decide on a rebuild. For code that moves
     /// particles itself between steps.
     pub fn forget_moves(&mut self) {
