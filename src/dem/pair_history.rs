@@ -27,10 +27,10 @@
 //! A checkpoint holds one record per listed pair (the serialised form),
 //! so it does not depend on this layout.
 
+use crate::dem::buffers::reserve_total;
 use crate::dem::contact::ContactHistory;
 use crate::dem::contact::batch::LANES;
 use crate::dem::dim::Vector;
-use crate::dem::neighbour::reserve_total;
 use rayon::prelude::*;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::mem::MaybeUninit;
@@ -75,7 +75,7 @@ const HELD: usize = 32;
 /// contact formed early in a region) took 4 % of a 50,000-particle
 /// settling bed's step.
 ///
-/// If more than [`HELD`] are held, the records not yet read move up by the
+/// If more than `HELD` (32) are held, the records not yet read move up by the
 /// region's slack, `len − stored`, to the region's end, and the rest are
 /// read from there. They are then safe until read: each record placed is
 /// either an old one read or one of the `len − stored` pairs without, so

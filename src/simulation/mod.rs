@@ -26,7 +26,8 @@ pub use settling::{RUN_RECORD, RunRecord, SettleReport, Stage};
 
 use crate::case::{Case, CaseError, Dimension, load_case};
 use crate::dem::dim::{Dim, Dim2, Dim3};
-use crate::dem::world::{SetupError, StepError, Stepper, World};
+use crate::dem::step::Stepper;
+use crate::dem::world::{SetupError, StepError, World};
 use crate::output::atomic::write_atomic;
 use crate::output::checkpoint::{self, AnyWorld, Checkpoint, FORMAT_VERSION};
 use crate::output::manifest::{Manifest, Session, now_rfc3339};

@@ -6,10 +6,10 @@
 //! branches (loading, unloading, reloading, the friction cap, the no-slip
 //! test, the axis update) depend on each contact's history and are hard to
 //! predict, and nearly every contact needs a cube root. Here the caller
-//! collects contacts into a [`Batch`] and the kernel evaluates every branch
-//! for all lanes and picks the result with selects: [`Batch::push`] +
-//! [`Batch::run`] take touching contacts whose kinematics the caller formed
-//! (the wall loop); [`Batch::push_pair`] + [`Batch::run_pairs`] take
+//! collects contacts into a [`LaneBatch`] and the kernel evaluates every branch
+//! for all lanes and picks the result with selects: [`LaneBatch::push`] +
+//! [`LaneBatch::run`] take touching contacts whose kinematics the caller formed
+//! (the wall loop); [`LaneBatch::push_pair`] + [`LaneBatch::run_pairs`] take
 //! particle pairs that may touch and form their kinematics in the kernel
 //! too (the pair loop), leaving the lanes that turn out apart to
 //! `evaluate`. Each lane performs exactly the
@@ -28,10 +28,18 @@
 //! would generate the same.
 
 use super::thornton_yin::TangentialState;
-use super::{ContactHistory, ContactKinematics, damping, hertz};
+use super::{ContactHistory, ContactKinematics};
 use crate::dem::dim::Vector;
 use crate::dem::material::PairConstants;
 use std::sync::atomic::{AtomicU8, Ordering};
+
+mod kernel;
+#[cfg(test)]
+mod tests;
+
+use kernel::kernel;
+#[cfg(target_arch = "x86_64")]
+use kernel::{kernel_avx2, kernel_avx512};
 
 /// Lanes per batch. With 32, the batch (some 20 kB) stays in the level-1
 /// data cache next to the particle and history data streaming through the
@@ -49,7 +57,7 @@ const RELOADING: f64 = 2.0;
 /// Touching contacts of one batch, struct-of-arrays; vectors by component
 /// (only the first `V::DIM` are used).
 #[derive(Debug, Clone)]
-pub struct Batch {
+pub struct LaneBatch {
     pub len: usize,
     /// Caller's index of each lane's contact.
     pub index: [u32; LANES],
@@ -87,11 +95,11 @@ pub struct Batch {
     st: Stages,
     dt: f64,
     /// Every pair has the constants already in the lanes (see
-    /// [`Batch::use_constants`]); `push_pair` does not store them.
+    /// [`LaneBatch::use_constants`]); `push_pair` does not store them.
     uniform: bool,
     /// Every body of the pairs is the same [`Body`]: its radius and mass,
     /// and R* and m*, are already in the lanes (see
-    /// [`Batch::use_bodies`]); `push_pair` does not store them, nor the
+    /// [`LaneBatch::use_bodies`]); `push_pair` does not store them, nor the
     /// kernel form R* and m*.
     same_bodies: bool,
 }
@@ -123,7 +131,7 @@ struct Stages {
     sliding: [f64; LANES],
 }
 
-impl Default for Batch {
+impl Default for LaneBatch {
     /// Every lane a benign touching contact (unit spheres overlapping by
     /// 0.2, unit constants), so that the padding lanes of the first
     /// batches compute finite values (see `kernel`).
@@ -131,7 +139,7 @@ impl Default for Batch {
         let z = [0.0; LANES];
         let one = [1.0; LANES];
         let x = [one, z, z];
-        Batch {
+        LaneBatch {
             len: 0,
             index: [0; LANES],
             aux: z,
@@ -217,7 +225,7 @@ fn put<V: Vector>(a: &mut [[f64; LANES]; 3], l: usize, v: V) {
     }
 }
 
-impl Batch {
+impl LaneBatch {
     /// Empty the batch and set it for pairs that all have the
     /// (non-adhesive) constants `pc`, as when every particle is of one
     /// material: the constants are stored in every lane once, not once per
@@ -538,550 +546,5 @@ impl Path {
         let best = Path::available().last().unwrap_or(Path::Baseline);
         DETECTED.store(best as u8, Ordering::Relaxed);
         best
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-unsafe fn kernel_avx512<const K: usize>(b: &mut Batch, pairs: bool) {
-    kernel::<K>(b, pairs)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn kernel_avx2<const K: usize>(b: &mut Batch, pairs: bool) {
-    kernel::<K>(b, pairs)
-}
-
-#[inline(always)]
-fn dot<const K: usize>(a: &[f64; K], b: &[f64; K]) -> f64 {
-    // Left to right, as glam's dot: (a0 b0 + a1 b1) + a2 b2.
-    let mut s = a[0] * b[0];
-    for c in 1..K {
-        s += a[c] * b[c];
-    }
-    s
-}
-
-#[inline(always)]
-fn select(c: bool, a: f64, b: f64) -> f64 {
-    if c { a } else { b }
-}
-
-/// The cube root of `cbrt.rs` without branches (the same operations; the
-/// special cases become selects).
-#[inline(always)]
-fn cbrt_select(x: f64) -> f64 {
-    const B1: u64 = 715_094_163;
-    const B2: u64 = 696_219_795;
-    const P0: f64 = 1.875_951_824_271_77;
-    const P1: f64 = -1.884_979_795_433_771_7;
-    const P2: f64 = 1.621_429_720_105_354_5;
-    const P3: f64 = -0.758_397_934_778_766;
-    const P4: f64 = 0.145_996_192_886_612_45;
-    let hx0 = (x.to_bits() >> 32) & 0x7fff_ffff;
-    let special = hx0 >= 0x7ff0_0000;
-    let small = hx0 < 0x0010_0000;
-    let xs = x * f64::from_bits(0x4350_0000_0000_0000);
-    let bits = if small { xs.to_bits() } else { x.to_bits() };
-    let hx = (bits >> 32) & 0x7fff_ffff;
-    let zero = small & (hx == 0);
-    // hx / 3 for hx < 2^32 by the exact multiply-shift.
-    let third = (hx * 0xaaaa_aaab) >> 33;
-    let hx = third + if small { B2 } else { B1 };
-    let mut t = f64::from_bits((bits & (1u64 << 63)) | (hx << 32));
-    let r = (t * t) * (t / x);
-    t *= (P0 + r * (P1 + r * P2)) + ((r * r) * r) * (P3 + r * P4);
-    t = f64::from_bits((t.to_bits().wrapping_add(0x8000_0000)) & 0xffff_ffff_c000_0000);
-    let s = t * t;
-    let mut r = x / s;
-    let w = t + t;
-    r = (r - t) / (w + r);
-    let y = t + t * r;
-    select(special, x + x, select(zero, x, y))
-}
-
-/// ω × r (glam's cross product in 3-D; (−ω r_y, ω r_x) in 2-D, ω = spin z).
-#[inline(always)]
-fn cross_av<const K: usize>(w: &[f64; 3], r: &[f64; K]) -> [f64; K] {
-    std::array::from_fn(|c| {
-        if K == 3 {
-            match c {
-                0 => w[1] * r[2] - r[1] * w[2],
-                1 => w[2] * r[0] - r[2] * w[0],
-                _ => w[0] * r[1] - r[0] * w[1],
-            }
-        } else if c == 0 {
-            -w[2] * r[1]
-        } else {
-            w[2] * r[0]
-        }
-    })
-}
-
-#[inline(always)]
-fn kernel<const K: usize>(b: &mut Batch, pairs: bool) {
-    // The lanes evaluated: `len` rounded up to whole vectors of 8 lanes
-    // (two AVX2 or one AVX-512 vector). With the count a constant, each
-    // pass is whole vectors only; a loop to `len` kept a scalar remainder
-    // of one to four lanes (LLVM peels one whenever the count is unknown),
-    // each costing about four vector lanes' instructions. The lanes past
-    // `len` hold finite values of earlier contacts (or of the benign
-    // default) and their results are never read.
-    match b.len.div_ceil(8) {
-        0 => {}
-        1 => passes::<K, 8>(b, pairs),
-        2 => passes::<K, 16>(b, pairs),
-        3 => passes::<K, 24>(b, pairs),
-        _ => passes::<K, LANES>(b, pairs),
-    }
-}
-
-#[inline(always)]
-fn passes<const K: usize, const N: usize>(b: &mut Batch, pairs: bool) {
-    if pairs {
-        if b.same_bodies {
-            pair_kinematics::<K, N, true>(b);
-        } else {
-            pair_kinematics::<K, N, false>(b);
-        }
-    }
-    law::<K, N>(b, pairs);
-}
-
-/// The pair loop's kinematics (world.rs) for every lane; with `SAME`
-/// (see [`Batch::use_bodies`]) R* and m* are in the lanes already.
-#[inline(always)]
-fn pair_kinematics<const K: usize, const N: usize, const SAME: bool>(b: &mut Batch) {
-    let dt = b.dt;
-    for l in 0..N {
-        let d: [f64; K] = std::array::from_fn(|c| b.separation[c][l]);
-        let (ri, rj) = (b.radius[0][l], b.radius[1][l]);
-        let dist2 = dot(&d, &d);
-        let reach = ri + rj;
-        let dist = dist2.sqrt();
-        let overlap = reach - dist;
-        let half_overlap = 0.5 * overlap;
-        let inv_dist = 1.0 / dist;
-        let n: [f64; K] = std::array::from_fn(|c| d[c] * inv_dist);
-        let (li, lj) = (ri - half_overlap, rj - half_overlap);
-        let arm_i: [f64; K] = std::array::from_fn(|c| n[c] * li);
-        let arm_j: [f64; K] = std::array::from_fn(|c| n[c] * (-lj));
-        let wi: [f64; 3] = std::array::from_fn(|c| b.spin[0][c][l]);
-        let wj: [f64; 3] = std::array::from_fn(|c| b.spin[1][c][l]);
-        let ci = cross_av(&wi, &arm_i);
-        let cj = cross_av(&wj, &arm_j);
-        let vrel: [f64; K] =
-            std::array::from_fn(|c| (b.vel[0][c][l] + ci[c]) - (b.vel[1][c][l] + cj[c]));
-        let vn = dot(&vrel, &n);
-        for c in 0..K {
-            b.normal[c][l] = n[c];
-            b.d_delta_t[c][l] = (vrel[c] - n[c] * vn) * dt;
-        }
-        b.overlap[l] = overlap;
-        b.aux[l] = half_overlap;
-        b.d_overlap[l] = vn * dt;
-        if !SAME {
-            let (mi, mj) = (b.mass[0][l], b.mass[1][l]);
-            let inv = 1.0 / (reach * (mi + mj));
-            b.r_star[l] = ri * rj * (mi + mj) * inv;
-            b.m_star[l] = mi * mj * reach * inv;
-        }
-    }
-}
-
-/// The law for every lane, in five passes over the lanes. One pass for
-/// the whole law would be a loop body of some 450 instructions whose
-/// chain of dependent divisions and square roots (rotation, axis,
-/// cube root, friction cap, dashpots) is longer than the out-of-order
-/// window, so one group of lanes could not start before the previous one
-/// ended; short passes let consecutive groups overlap. The intermediate
-/// values pass through [`Stages`] (in L1), which changes no bit.
-#[inline(always)]
-fn law<const K: usize, const N: usize>(b: &mut Batch, pairs: bool) {
-    // 1. TangentialHistory::rotate_for_advance (the force) and Hertz.
-    for l in 0..N {
-        let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
-        let ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
-        let m2 = dot(&ft, &ft);
-        let ftn = dot(&ft, &n);
-        let p: [f64; K] = std::array::from_fn(|c| ft[c] - n[c] * ftn);
-        let p2 = dot(&p, &p);
-        let s = (m2 / p2).sqrt();
-        for c in 0..K {
-            b.ft[c][l] = select(m2 > 0.0, select(p2 > 0.0, p[c] * s, 0.0), ft[c]);
-        }
-        let normal = hertz::hertz(b.e_star[l], b.r_star[l], b.overlap[l]);
-        b.st.f_n[l] = normal.force;
-        b.st.radius[l] = normal.radius;
-        b.st.stiffness[l] = normal.stiffness;
-    }
-
-    // 2. TangentialHistory::advance up to the cube root's argument.
-    for l in 0..N {
-        let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
-        let dd: [f64; K] = std::array::from_fn(|c| b.d_delta_t[c][l]);
-        let ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
-        let mut axis: [f64; K] = std::array::from_fn(|c| b.axis[c][l]);
-        let state0 = b.state[l];
-        let mu = b.friction[l];
-        // The axis, unless advance redefines it: rotated into the
-        // tangent plane (rotate_axis) when `turn`, then, in loading, the
-        // force's or else the increment's direction (advance). Each is
-        // v (1/√(v·v)) and at most one of them survives, so one
-        // normalisation serves both.
-        let ft_zero = ft.iter().fold(true, |z, &v| z & (v == 0.0));
-        let axis_zero = axis.iter().fold(true, |z, &v| z & (v == 0.0));
-        let turn = ((state0 != LOADING) | ft_zero) & !axis_zero;
-        let an = dot(&axis, &n);
-        let a: [f64; K] = std::array::from_fn(|c| axis[c] - n[c] * an);
-        let a2 = dot(&a, &a);
-
-        let f_n = b.st.f_n[l];
-        let dfn = f_n - b.normal_force[l];
-        let mu_fn = mu * f_n;
-        let k0 = 8.0 * b.g_star[l] * b.st.radius[l];
-        let mu_dfn = mu * dfn;
-        let mut ft_star = b.ft_star[l] + mu_dfn;
-        let mut ft_2star = b.ft_2star[l] - mu_dfn;
-        let d2 = dot(&dd, &dd);
-        let loading = state0 == LOADING;
-        let m2 = dot(&ft, &ft);
-        let from_force = m2 > 0.0;
-        let fresh = loading & (from_force | (d2 > 0.0));
-        let q = select(fresh, select(from_force, m2, d2), a2);
-        let inv = 1.0 / q.sqrt();
-        for c in 0..K {
-            let v = select(fresh, select(from_force, ft[c], dd[c]), a[c]);
-            let rotated = select(turn, select(a2 > 0.0, v * inv, 0.0), axis[c]);
-            axis[c] = select(fresh, v * inv, rotated);
-            b.axis[c][l] = axis[c];
-        }
-        let f = dot(&ft, &axis);
-        let ds = dot(&dd, &axis);
-
-        let to_unloading = ((state0 == LOADING) | (state0 == RELOADING)) & (ds < 0.0);
-        let to_reloading = (state0 == UNLOADING) & (ds > 0.0);
-        let state1 = select(
-            to_unloading,
-            UNLOADING,
-            select(to_reloading, RELOADING, state0),
-        );
-        ft_star = select(to_unloading, f, ft_star);
-        ft_2star = select(to_reloading, f, ft_2star);
-
-        let no_slip = (dfn > 0.0) & (d2 * (k0 * k0) < mu_dfn * mu_dfn);
-        let unloading = state1 == UNLOADING;
-        let u = select(unloading, ft_star - f, f - ft_2star);
-        let loading1 = state1 == LOADING;
-        let num = select(loading1, f + mu_dfn, u + 2.0 * mu_dfn);
-        let den = select(loading1, mu_fn, 2.0 * mu_fn);
-        let t3 = 1.0 - num / den;
-        b.st.t3[l] = t3.clamp(0.0, 1.0);
-        b.st.no_slip[l] = select(no_slip, 1.0, 0.0);
-        b.st.f[l] = f;
-        b.st.ds[l] = ds;
-        b.st.mu_dfn[l] = mu_dfn;
-        b.st.state1[l] = state1;
-        b.ft_star[l] = ft_star;
-        b.ft_2star[l] = ft_2star;
-    }
-
-    // 3. The cube root (θ = 1 without slip: its argument is then unused).
-    for l in 0..N {
-        b.st.theta[l] = select(b.st.no_slip[l] != 0.0, 1.0, cbrt_select(b.st.t3[l]));
-    }
-
-    // 4. The new force, the friction cap and the stored history.
-    for l in 0..N {
-        let dd: [f64; K] = std::array::from_fn(|c| b.d_delta_t[c][l]);
-        let ft: [f64; K] = std::array::from_fn(|c| b.ft[c][l]);
-        let axis: [f64; K] = std::array::from_fn(|c| b.axis[c][l]);
-        let (f, ds, theta, mu_dfn) = (b.st.f[l], b.st.ds[l], b.st.theta[l], b.st.mu_dfn[l]);
-        let state1 = b.st.state1[l];
-        let ft_star = b.ft_star[l];
-        let ft_2star = b.ft_2star[l];
-        let mu = b.friction[l];
-        let f_n = b.st.f_n[l];
-        let mu_fn = mu * f_n;
-        let k0 = 8.0 * b.g_star[l] * b.st.radius[l];
-        let limit = mu * f_n;
-        let no_friction = (mu_fn <= 0.0) | (limit <= 0.0);
-        let perp_old: [f64; K] = std::array::from_fn(|c| ft[c] - axis[c] * f);
-        let perp_inc: [f64; K] = std::array::from_fn(|c| dd[c] - axis[c] * ds);
-
-        let unloading = state1 == UNLOADING;
-        let kt = k0 * theta;
-        let sign = select(unloading, -1.0, 1.0);
-        let f_new = f + kt * ds + sign * (1.0 - theta) * mu_dfn;
-        let back = ((state1 == RELOADING) & (f_new >= ft_star)) | (unloading & (f_new <= -ft_star));
-        let state2 = select(back, LOADING, state1);
-
-        let mut ft_new: [f64; K] =
-            std::array::from_fn(|c| axis[c] * f_new + perp_old[c] + perp_inc[c] * kt);
-        let m2 = dot(&ft_new, &ft_new);
-        let sliding = m2 >= limit * limit;
-        let cap = limit / m2.sqrt();
-        for v in &mut ft_new {
-            *v = select(sliding, *v * cap, *v);
-        }
-        let state3 = select(sliding, LOADING, state2);
-
-        // No normal load to carry friction: nothing is stored.
-        b.st.sliding[l] = select(sliding | no_friction, 1.0, 0.0);
-        b.st.kt[l] = select(no_friction, 0.0, kt);
-        for c in 0..K {
-            b.ft[c][l] = select(no_friction, 0.0, ft_new[c]);
-            b.axis[c][l] = select(no_friction, 0.0, axis[c]);
-        }
-        b.ft_star[l] = select(no_friction, 0.0, ft_star);
-        b.ft_2star[l] = select(no_friction, 0.0, ft_2star);
-        b.state[l] = select(no_friction, LOADING, state3);
-        b.normal_force[l] = f_n;
-    }
-
-    // 5. Dashpots and the forces.
-    for l in 0..N {
-        let n: [f64; K] = std::array::from_fn(|c| b.normal[c][l]);
-        let (beta, m_star, inv_dt) = (b.beta[l], b.m_star[l], b.inv_dt[l]);
-        let f_nd = damping::dashpot(
-            beta,
-            m_star,
-            b.st.stiffness[l].max(0.0),
-            b.d_overlap[l],
-            inv_dt,
-        );
-        let c_t = damping::dashpot(beta, m_star, b.st.kt[l], 1.0, inv_dt);
-        let push = -(b.st.f_n[l] + f_nd);
-        let sliding = b.st.sliding[l] != 0.0;
-        for (c, &nc) in n.iter().enumerate() {
-            let t_d = select(sliding, 0.0, b.d_delta_t[c][l] * c_t);
-            let t = -(b.ft[c][l] + t_d);
-            b.tangential_on_first[c][l] = t;
-            b.on_first[c][l] = nc * push + t;
-        }
-        if pairs {
-            // n × F_t, as glam's cross product (2-D: the z component).
-            let t = |c: usize| b.tangential_on_first[c][l];
-            if K == 3 {
-                b.moment[0][l] = n[1] * t(2) - t(1) * n[2];
-                b.moment[1][l] = n[2] * t(0) - t(2) * n[0];
-                b.moment[2][l] = n[0] * t(1) - t(0) * n[1];
-            } else {
-                b.moment[2][l] = n[0] * t(1) - n[K - 1] * t(0);
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::dem::contact::cbrt::cbrt;
-    use crate::dem::contact::evaluate;
-    use crate::dem::contact::thornton_yin::TangentialHistory;
-    use glam::{DVec2, DVec3};
-
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn sym(&mut self) -> f64 {
-            2.0 * self.next() - 1.0
-        }
-    }
-
-    fn unit<V: Vector>(r: &mut Rng) -> V {
-        let mut v = V::ZERO;
-        for c in 0..V::DIM {
-            v.set(c, r.sym());
-        }
-        v * (1.0 / v.length())
-    }
-
-    /// A random touching contact with a random (but consistent) history:
-    /// every branch of the law is visited — each state, sliding and not,
-    /// zero force or axis, loading and unloading normal force, no friction.
-    fn case<V: Vector>(r: &mut Rng) -> (ContactKinematics<V>, PairConstants, ContactHistory<V>) {
-        let n: V = unit(r);
-        let r_star = 5e-5 * (1.0 + r.next());
-        let overlap = 1e-7 * r.next() + 1e-12;
-        let dt = 1e-7;
-        let pick = r.next();
-        let mut dd: V = unit(r);
-        dd = (dd - n * dd.dot(n)) * (1e-9 * r.sym());
-        if pick < 0.05 {
-            dd = V::ZERO;
-        }
-        let friction = if r.next() < 0.05 { 0.0 } else { 0.3 };
-        let pc = PairConstants {
-            e_star: 4.78e9,
-            g_star: 1.8e9,
-            friction,
-            surface_energy: 0.0,
-            beta: 0.03,
-        };
-        let fn_now = hertz::hertz(pc.e_star, r_star, overlap).force;
-        let normal_force = fn_now * (1.0 + 0.01 * r.sym());
-        let limit = friction * normal_force;
-        let mut ft: V = unit(r);
-        ft = ft * (limit * 1.1 * r.next());
-        if r.next() < 0.05 {
-            ft = V::ZERO;
-        }
-        let axis: V = if r.next() < 0.05 { V::ZERO } else { unit(r) };
-        let state = match (r.next() * 3.0) as u32 {
-            0 => TangentialState::Loading,
-            1 => TangentialState::Unloading,
-            _ => TangentialState::Reloading,
-        };
-        let h = ContactHistory {
-            active: true,
-            peeled: false,
-            normal_force,
-            tangential: TangentialHistory {
-                ft,
-                axis,
-                ft_star: limit * r.sym(),
-                ft_2star: limit * r.sym(),
-                state,
-            },
-        };
-        let k = ContactKinematics {
-            normal: n,
-            overlap,
-            d_overlap: 1e-10 * r.sym(),
-            d_delta_t: dd,
-            r_star,
-            m_star: 1e-9 * (1.0 + r.next()),
-            dt,
-            inv_dt: 1.0 / dt,
-        };
-        (k, pc, h)
-    }
-
-    fn bits<V: Vector>(v: V) -> Vec<u64> {
-        let mut out = vec![];
-        v.bits(&mut out);
-        out
-    }
-
-    fn same<V: Vector>(a: &ContactHistory<V>, b: &ContactHistory<V>) -> bool {
-        a.active == b.active
-            && a.peeled == b.peeled
-            && a.normal_force.to_bits() == b.normal_force.to_bits()
-            && bits(a.tangential.ft) == bits(b.tangential.ft)
-            && bits(a.tangential.axis) == bits(b.tangential.axis)
-            && a.tangential.ft_star.to_bits() == b.tangential.ft_star.to_bits()
-            && a.tangential.ft_2star.to_bits() == b.tangential.ft_2star.to_bits()
-            && a.tangential.state == b.tangential.state
-    }
-
-    /// Every kernel variant gives bitwise what `evaluate` gives, force and
-    /// history, over many random contacts (several steps each, so that the
-    /// histories the kernel wrote are fed back in).
-    fn matches_evaluate<V: Vector>() {
-        let mut r = Rng(0x5eed);
-        // Branches seen: [loading, unloading, reloading, sliding, no friction].
-        let mut seen = [0usize; 5];
-        for path in Path::available() {
-            for it in 0..200 {
-                // Every batch length, so that each group count runs (with
-                // its padding lanes holding earlier batches' values).
-                let count = 1 + it % LANES;
-                let mut cases: Vec<_> = (0..count).map(|_| case::<V>(&mut r)).collect();
-                for _step in 0..4 {
-                    let mut b = Batch::default();
-                    for (i, (k, pc, h)) in cases.iter().enumerate() {
-                        b.push(i as u32, 0.0, k, pc, h);
-                    }
-                    b.run_on::<V>(path);
-                    for (l, (k, pc, h)) in cases.iter_mut().enumerate() {
-                        let mut want = *h;
-                        let cf = evaluate(k, pc, &mut want);
-                        let mut got = *h;
-                        b.history(l, &mut got);
-                        let (on_first, tangential) = b.forces::<V>(l);
-                        assert!(same(&got, &want), "{path:?}: {got:?} != {want:?}");
-                        assert_eq!(bits(on_first), bits(cf.on_first), "{path:?}");
-                        assert_eq!(bits(tangential), bits(cf.tangential_on_first), "{path:?}");
-                        seen[want.tangential.state as usize] += 1;
-                        let limit = pc.friction * want.normal_force;
-                        seen[3] += usize::from(
-                            limit > 0.0 && want.tangential.ft.length() >= limit * (1.0 - 1e-12),
-                        );
-                        seen[4] += usize::from(pc.friction == 0.0);
-                        *h = want;
-                        // Next step: a new increment, the overlap changes.
-                        let (k2, _, _) = case::<V>(&mut r);
-                        k.d_delta_t = k2.d_delta_t - k.normal * k2.d_delta_t.dot(k.normal);
-                        k.overlap *= 1.0 + 0.02 * r.sym();
-                    }
-                }
-            }
-        }
-        assert!(seen.iter().all(|&c| c > 100), "branches seen: {seen:?}");
-    }
-
-    /// Each state survives its lane value (`state_code`, then `state_of`).
-    #[test]
-    fn state_codes_round_trip() {
-        for s in [
-            TangentialState::Loading,
-            TangentialState::Unloading,
-            TangentialState::Reloading,
-        ] {
-            assert_eq!(state_of(state_code(s)), s);
-        }
-    }
-
-    /// The kernel chosen (first call, then from the cache) is the widest
-    /// the CPU has.
-    #[test]
-    fn detected_is_the_widest_available() {
-        let widest = Path::available().last().unwrap();
-        assert_eq!(Path::detected(), widest);
-        assert_eq!(Path::detected(), widest);
-    }
-
-    #[test]
-    fn kernels_match_evaluate_bitwise_3d() {
-        matches_evaluate::<DVec3>();
-    }
-
-    #[test]
-    fn kernels_match_evaluate_bitwise_2d() {
-        matches_evaluate::<DVec2>();
-    }
-
-    /// The branch-free cube root is `cbrt` bit for bit, and the
-    /// multiply-shift is hx / 3 for every high word a double can have.
-    #[test]
-    fn cube_root_select_matches() {
-        let mut r = Rng(7);
-        for k in 0..100_000 {
-            let u = r.next();
-            let x = if k % 2 == 0 {
-                u
-            } else {
-                10f64.powf(600.0 * u - 300.0)
-            };
-            assert_eq!(cbrt_select(x).to_bits(), cbrt(x).to_bits(), "{x}");
-        }
-        for x in [0.0, -0.0, 1.0, 5e-324, 1e-310, f64::INFINITY, f64::MAX] {
-            assert_eq!(cbrt_select(x).to_bits(), cbrt(x).to_bits(), "{x}");
-        }
-        assert!(cbrt_select(f64::NAN).is_nan());
-        for hx in (0u64..0x8000_0000)
-            .step_by(997)
-            .chain([0x7fff_ffff, 3, 2, 1])
-        {
-            assert_eq!((hx * 0xaaaa_aaab) >> 33, hx / 3);
-        }
     }
 }

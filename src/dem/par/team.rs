@@ -81,11 +81,13 @@ struct Shared {
 /// atomic): it is written only while no claim of any loop is open.
 struct JobCell(std::cell::UnsafeCell<Option<Job>>);
 
-// SAFETY: written by the caller only while no claim is open (before the
-// claim word of a new loop is published, with release ordering) and read
-// by members only while they hold a claim of that loop (after acquiring
-// the claim word).
+// SAFETY: (par 1) written by the caller only while no claim is open
+// (before the claim word of a new loop is published, with release
+// ordering) and read by members only while they hold a claim of that loop
+// (after acquiring the claim word).
 unsafe impl Sync for JobCell {}
+// SAFETY: (par 1) as for `Sync`: the pointer is only ever dereferenced
+// under a claim, whichever thread holds the cell.
 unsafe impl Send for JobCell {}
 
 /// A team of `threads` threads: the caller of [`Team::for_each`] and
@@ -151,12 +153,13 @@ impl Team {
         let generation = self.generation.get().wrapping_add(1);
         self.generation.set(generation);
         let job: &(dyn Fn(usize) + Sync) = &f;
-        // SAFETY: the lifetime is erased for the members; `job` is read
-        // only under a claim of this loop, and this call returns only once
-        // every claim is done, so no member reads it after `f` is gone.
+        // SAFETY: (par 1, par 2) the lifetime is erased for the members;
+        // `job` is read only under a claim of this loop, and this call
+        // returns only once every claim is done, so no member reads it
+        // after `f` is gone.
         let job: Job = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Job>(job) };
-        // SAFETY: no claim of any loop is open (the last loop's claims are
-        // all done), so no member reads the cell now.
+        // SAFETY: (par 1) no claim of any loop is open (the last loop's
+        // claims are all done), so no member reads the cell now.
         unsafe { *s.job.0.get() = Some(job) };
         s.block.store(block, Ordering::Relaxed);
         s.items.store(n, Ordering::Relaxed);
@@ -222,13 +225,16 @@ fn work(s: &Shared, generation: u32) {
             .compare_exchange_weak(word, word + 1, Ordering::Acquire, Ordering::Acquire)
         {
             Ok(_) => {
-                // SAFETY: this thread holds claim `next` of the current
-                // loop, whose caller waits for it before `job` changes.
+                // SAFETY: (par 1) this thread holds claim `next` of the
+                // current loop, whose caller waits for it before `job`
+                // changes.
                 let job = unsafe { (*s.job.0.get()).expect("a loop's body") };
                 let (block, items) = (
                     s.block.load(Ordering::Relaxed),
                     s.items.load(Ordering::Relaxed),
                 );
+                // SAFETY: (par 1, par 2) the body `job` points to outlives
+                // every claim of its loop, and this one is still open.
                 let f = unsafe { &*job };
                 for i in next * block..((next + 1) * block).min(items) {
                     f(i);
@@ -306,9 +312,11 @@ pub struct ChunksMut<'a, T> {
     _life: PhantomData<&'a mut [T]>,
 }
 
-// SAFETY: it hands out disjoint `&mut [T]` to different threads (each
-// chunk once), which is what `&mut [T]: Send` allows.
+// SAFETY: (par 3) it hands out disjoint `&mut [T]` to different threads
+// (each chunk once), which is what `&mut [T]: Send` allows.
 unsafe impl<T: Send> Sync for ChunksMut<'_, T> {}
+// SAFETY: (par 3) it stands for a `&mut [T]`, which is `Send` for
+// `T: Send`.
 unsafe impl<T: Send> Send for ChunksMut<'_, T> {}
 
 impl<'a, T> ChunksMut<'a, T> {
@@ -343,7 +351,7 @@ impl<'a, T: Send> Chunks for ChunksMut<'a, T> {
         let start = c * self.size;
         debug_assert!(start < self.len);
         let len = self.size.min(self.len - start);
-        // SAFETY: in bounds, and chunk `c` is handed out once (the
+        // SAFETY: (par 3) in bounds, and chunk `c` is handed out once (the
         // caller's contract), so no two live slices overlap.
         unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
     }
@@ -357,7 +365,8 @@ macro_rules! chunks_tuple {
                 [$(self.$index.count()),+].into_iter().min().unwrap_or(0)
             }
             unsafe fn take(&self, c: usize) -> Self::Item {
-                // SAFETY: forwarded contract.
+                // SAFETY: (par 3) forwarded contract: each part's chunk `c`
+                // is taken once.
                 unsafe { ($(self.$index.take(c),)+) }
             }
         }
@@ -374,133 +383,13 @@ impl Team {
     /// saves).
     pub fn for_chunks<P: Chunks>(&self, parts: P, min: usize, f: impl Fn(usize, P::Item) + Sync) {
         let n = parts.count();
-        // SAFETY: both call the body once per index.
+        // SAFETY: (par 1, par 3) both call the body once per index.
         let body = |c| f(c, unsafe { parts.take(c) });
         if n < min {
             (0..n).for_each(body);
         } else {
             self.for_each(n, body);
         }
-    }
-}
-
-/// A slice that the items of one team loop write and read in parts that
-/// the loop's schedule keeps apart in time: an item may take a range for
-/// writing, or read elements, that no item running at the same time
-/// writes. For loops whose items hand results to later items (see
-/// [`crate::dem::world`]'s band pipeline), where a chunk per item
-/// ([`ChunksMut`]) cannot say who reads what.
-pub struct SharedSlice<'a, T> {
-    ptr: *mut T,
-    len: usize,
-    _life: PhantomData<&'a mut [T]>,
-}
-
-// SAFETY: as for `ChunksMut`; the callers of the unsafe accessors keep
-// concurrent accesses to one element apart.
-unsafe impl<T: Send + Sync> Sync for SharedSlice<'_, T> {}
-unsafe impl<T: Send + Sync> Send for SharedSlice<'_, T> {}
-
-impl<'a, T> SharedSlice<'a, T> {
-    pub fn new(slice: &'a mut [T]) -> Self {
-        SharedSlice {
-            ptr: slice.as_mut_ptr(),
-            len: slice.len(),
-            _life: PhantomData,
-        }
-    }
-
-    /// Elements `range`, to write.
-    ///
-    /// # Safety
-    /// No other thread reads or writes them while the slice lives.
-    #[inline(always)]
-    pub unsafe fn range_mut(&self, range: std::ops::Range<usize>) -> &'a mut [T] {
-        assert!(range.start <= range.end && range.end <= self.len);
-        // SAFETY: in bounds; exclusive by the caller's contract.
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(range.start), range.len()) }
-    }
-
-    /// Element `i`, read.
-    ///
-    /// # Safety
-    /// `i < len()`, and no thread writes element `i` meanwhile.
-    #[inline(always)]
-    pub unsafe fn get(&self, i: usize) -> T
-    where
-        T: Copy,
-    {
-        debug_assert!(i < self.len);
-        // SAFETY: the caller's contract.
-        unsafe { self.ptr.add(i).read() }
-    }
-}
-
-impl<'a, T> SharedSlice<'a, T> {
-    /// The whole slice, to read by index (see [`Column`]).
-    ///
-    /// # Safety
-    /// While the column lives, no thread writes an element read through
-    /// it.
-    pub unsafe fn column(&self) -> Column<'a, T> {
-        Column {
-            ptr: self.ptr,
-            len: self.len,
-            _life: PhantomData,
-        }
-    }
-}
-
-/// A slice to read by index while other parts of it are written: what a
-/// pair task reads of the particles, which the step's pipeline moves band
-/// by band meanwhile (see [`crate::dem::world`]). No reference to the
-/// whole slice exists, only to each element read, and the schedule keeps
-/// the elements read apart from those written. Reads are bounds-checked.
-pub struct Column<'a, T> {
-    ptr: *const T,
-    len: usize,
-    _life: PhantomData<&'a [T]>,
-}
-
-impl<T> Clone for Column<'_, T> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-
-impl<T> Copy for Column<'_, T> {}
-
-// SAFETY: a column only reads, and its creator keeps writes elsewhere.
-unsafe impl<T: Sync> Sync for Column<'_, T> {}
-unsafe impl<T: Sync> Send for Column<'_, T> {}
-
-impl<'a, T> Column<'a, T> {
-    /// A slice borrowed whole, which nothing writes meanwhile.
-    pub fn of(slice: &'a [T]) -> Self {
-        Column {
-            ptr: slice.as_ptr(),
-            len: slice.len(),
-            _life: PhantomData,
-        }
-    }
-
-    /// The first `n` elements (so that columns and slices cut to one
-    /// length share their bounds checks).
-    #[inline(always)]
-    pub fn prefix(self, n: usize) -> Self {
-        assert!(n <= self.len);
-        Column { len: n, ..self }
-    }
-}
-
-impl<T> std::ops::Index<usize> for Column<'_, T> {
-    type Output = T;
-    #[inline(always)]
-    fn index(&self, i: usize) -> &T {
-        assert!(i < self.len);
-        // SAFETY: in bounds; unwritten by the contract of the column's
-        // creator.
-        unsafe { &*self.ptr.add(i) }
     }
 }
 
