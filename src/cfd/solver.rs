@@ -196,11 +196,29 @@ impl GasPhase {
     /// `punch_v` is the punch face's y velocity.
     pub fn advance(&mut self, dt: f64, punch_v: f64) -> StepReport {
         self.classify_faces();
+        self.prepare_fields();
+        self.close_faces();
+        self.old_divergence();
+        self.predict_faces(dt, punch_v);
+        self.assemble_pressure(dt);
+        let solve = self.solve_pressure();
+        let outflow = self.correct_faces(dt);
+        let s = &mut self.scratch;
+        std::mem::swap(&mut self.eps, &mut s.eps_new);
+        std::mem::swap(&mut self.cap, &mut s.cap_new);
+        let outflow_mass = outflow * self.grid.cell_volume() / self.props.c2;
+        self.record_step(&solve, outflow_mass);
+        StepReport {
+            solve,
+            outflow_mass,
+        }
+    }
+
+    /// Size the step's scratch fields and bring every ghost and periodic
+    /// copy of the inputs up to date, so the stencils below read no stale
+    /// value.
+    fn prepare_fields(&mut self) {
         let len = self.grid.len();
-        let ndim = self.grid.ndim;
-        let h = self.grid.h;
-        let c2 = self.props.c2;
-        let mu = self.props.mu;
         {
             let s = &mut self.scratch;
             for a in 0..3 {
@@ -219,18 +237,21 @@ impl GasPhase {
         for a in 0..3 {
             g.sync(&mut self.u[a]);
         }
-        {
-            let s = &mut self.scratch;
-            g.sync(&mut s.eps_new);
-            g.sync(&mut s.beta);
-            for a in 0..3 {
-                g.sync(&mut s.bv[a]);
-            }
+        let s = &mut self.scratch;
+        g.sync(&mut s.eps_new);
+        g.sync(&mut s.beta);
+        for a in 0..3 {
+            g.sync(&mut s.bv[a]);
         }
-        // Closed faces carry no flux. (A punch face moves, but the volume it
-        // opens is counted in the capacity of the cell above it, so the gas
-        // is drawn down by that cell's growing capacity, not by a flux.)
-        for a in 0..ndim {
+    }
+
+    /// Zero the velocity on closed faces: they carry no flux. (A punch face
+    /// moves, but the volume it opens is counted in the capacity of the
+    /// cell above it, so the gas is drawn down by that cell's growing
+    /// capacity, not by a flux.)
+    fn close_faces(&mut self) {
+        let len = self.grid.len();
+        for a in 0..self.grid.ndim {
             for f in 0..len {
                 if self.scratch.face[a][f] == Face::Closed {
                     self.u[a][f] = 0.0;
@@ -239,62 +260,41 @@ impl GasPhase {
             let g = &self.grid;
             g.sync(&mut self.u[a]);
         }
-        // Divergence of the old velocity at fluid cells.
-        let mut div = std::mem::take(&mut self.scratch.div);
-        for c in self.grid.interior_cells() {
-            if self.grid.kind[c] == CellKind::Fluid {
+    }
+
+    /// Divergence of the old velocity at fluid cells, for the viscous
+    /// stress's ⅓∇(∇·u) term.
+    fn old_divergence(&mut self) {
+        let g = &self.grid;
+        let h = g.h;
+        let div = &mut self.scratch.div;
+        for c in g.interior_cells() {
+            if g.kind[c] == CellKind::Fluid {
                 let mut d = 0.0;
-                for a in 0..ndim {
-                    d += self.u[a][c + self.grid.stride[a]] - self.u[a][c];
+                for a in 0..g.ndim {
+                    d += self.u[a][c + g.stride[a]] - self.u[a][c];
                 }
                 div[c] = d / h;
             }
         }
-        self.grid.sync(&mut div);
+        g.sync(div);
+    }
 
-        // 1. Momentum predictor on open faces.
-        for a in 0..ndim {
-            let sa = self.grid.stride[a];
-            let ga = self.props.gravity[a];
+    /// Step 1, the momentum predictor on every open face: û_f, d_f, ε_f p̄_f
+    /// and the viscous term, so that u_f = û_f − d_f (p_R − p_L)/h.
+    fn predict_faces(&mut self, dt: f64, punch_v: f64) {
+        let len = self.grid.len();
+        for a in 0..self.grid.ndim {
             for f in 0..len {
                 if self.scratch.face[a][f] != Face::Open {
                     continue;
                 }
-                let l = f - sa;
-                let s = &self.scratch;
-                let eps_f = 0.5 * (s.eps_new[l] + s.eps_new[f]);
-                let pbar = 0.5 * (self.p[l] + self.p[f]);
-                let rho_f = pbar / c2;
-                let beta_f = 0.5 * (s.beta[l] + s.beta[f]);
-                let bv_f = 0.5 * (s.bv[a][l] + s.bv[a][f]);
-                let uf = self.u[a][f];
-                let mut conv = 0.0;
-                let mut lap = 0.0;
-                for b in 0..ndim {
-                    let up = self.neighbour(a, f, b, 1, uf, punch_v);
-                    let dn = self.neighbour(a, f, b, -1, uf, punch_v);
-                    lap += (up - 2.0 * uf + dn) / (h * h);
-                    let sb = self.grid.stride[b];
-                    let vb = if b == a {
-                        uf
-                    } else {
-                        0.25 * (self.u[b][f] + self.u[b][l] + self.u[b][f + sb] + self.u[b][l + sb])
-                    };
-                    conv += if vb > 0.0 {
-                        vb * (uf - dn) / h
-                    } else {
-                        vb * (up - uf) / h
-                    };
-                }
-                let graddiv = (div[f] - div[l]) / h;
-                let visc = mu * (lap + graddiv / 3.0);
-                let e = -eps_f * rho_f * conv + eps_f * visc + eps_f * rho_f * ga + bv_f;
-                let dd = eps_f * rho_f + dt * beta_f;
+                let face = self.predict_face(a, f, dt, punch_v);
                 let s = &mut self.scratch;
-                s.uhat[a][f] = (eps_f * rho_f * uf + dt * e) / dd;
-                s.dcoef[a][f] = dt * eps_f / dd;
-                s.ep[a][f] = eps_f * pbar;
-                s.visc[a][f] = visc;
+                s.uhat[a][f] = face.uhat;
+                s.dcoef[a][f] = face.dcoef;
+                s.ep[a][f] = face.ep;
+                s.visc[a][f] = face.visc;
             }
             let s = &mut self.scratch;
             let g = &self.grid;
@@ -303,10 +303,59 @@ impl GasPhase {
             g.sync(&mut s.ep[a]);
             g.sync(&mut s.visc[a]);
         }
-        self.scratch.div = div;
+    }
 
-        // 2. Continuity: A δp = b over fluid cells.
+    /// The predictor of open face `f` along `a`: advection (upwind),
+    /// viscous stress and gravity explicit, drag implicit.
+    #[inline]
+    fn predict_face(&self, a: usize, f: usize, dt: f64, punch_v: f64) -> Predicted {
         let g = &self.grid;
+        let (ndim, h) = (g.ndim, g.h);
+        let (c2, mu) = (self.props.c2, self.props.mu);
+        let ga = self.props.gravity[a];
+        let l = f - g.stride[a];
+        let s = &self.scratch;
+        let eps_f = 0.5 * (s.eps_new[l] + s.eps_new[f]);
+        let pbar = 0.5 * (self.p[l] + self.p[f]);
+        let rho_f = pbar / c2;
+        let beta_f = 0.5 * (s.beta[l] + s.beta[f]);
+        let bv_f = 0.5 * (s.bv[a][l] + s.bv[a][f]);
+        let uf = self.u[a][f];
+        let mut conv = 0.0;
+        let mut lap = 0.0;
+        for b in 0..ndim {
+            let up = self.neighbour(a, f, b, 1, uf, punch_v);
+            let dn = self.neighbour(a, f, b, -1, uf, punch_v);
+            lap += (up - 2.0 * uf + dn) / (h * h);
+            let sb = g.stride[b];
+            let vb = if b == a {
+                uf
+            } else {
+                0.25 * (self.u[b][f] + self.u[b][l] + self.u[b][f + sb] + self.u[b][l + sb])
+            };
+            conv += if vb > 0.0 {
+                vb * (uf - dn) / h
+            } else {
+                vb * (up - uf) / h
+            };
+        }
+        let graddiv = (s.div[f] - s.div[l]) / h;
+        let visc = mu * (lap + graddiv / 3.0);
+        let e = -eps_f * rho_f * conv + eps_f * visc + eps_f * rho_f * ga + bv_f;
+        let dd = eps_f * rho_f + dt * beta_f;
+        Predicted {
+            uhat: (eps_f * rho_f * uf + dt * e) / dd,
+            dcoef: dt * eps_f / dd,
+            ep: eps_f * pbar,
+            visc,
+        }
+    }
+
+    /// Step 2, continuity: number the fluid cells and assemble A δp = b
+    /// over them.
+    fn assemble_pressure(&mut self, dt: f64) {
+        let g = &self.grid;
+        let len = g.len();
         let s = &mut self.scratch;
         s.slot.clear();
         s.slot.resize(len, u32::MAX);
@@ -319,55 +368,85 @@ impl GasPhase {
         }
         s.mat.clear();
         s.rhs.clear();
-        let k_dt = dt / h;
-        for &c in &s.rows {
-            let c = c as usize;
-            let cn = s.cap_new[c];
-            let pc = self.p[c];
-            let mut diag = cn;
-            let mut b = (self.cap[c] - cn) * pc;
-            let mut col = [u32::MAX; WIDTH];
-            let mut coef = [0.0; WIDTH];
-            let mut k = 0;
-            for a in 0..ndim {
-                let sa = g.stride[a];
-                for (f, nb, sigma) in [(c, c - sa, -1.0), (c + sa, c + sa, 1.0)] {
-                    let fi = g.image[f] as usize;
-                    match s.face[a][fi] {
-                        Face::Open => {
-                            let ep = s.ep[a][fi];
-                            let d = s.dcoef[a][fi];
-                            let pn = self.p[nb];
-                            b -= k_dt * ep * (sigma * s.uhat[a][fi] + d * (pc - pn) / h);
-                            let af = k_dt * ep * d / h;
-                            diag += af;
-                            let nbi = g.image[nb] as usize;
-                            if g.kind[nbi] == CellKind::Fluid {
-                                col[k] = s.slot[nbi];
-                                coef[k] = af;
-                                k += 1;
-                            }
+        let k_dt = dt / g.h;
+        for r in 0..self.scratch.rows.len() {
+            let c = self.scratch.rows[r] as usize;
+            let row = self.pressure_row(c, k_dt);
+            let s = &mut self.scratch;
+            s.mat.diag.push(row.diag);
+            s.mat.col.push(row.col);
+            s.mat.coef.push(row.coef);
+            s.rhs.push(row.rhs);
+        }
+    }
+
+    /// The continuity row of fluid cell `c`: the growth of its gas
+    /// capacity and the flux through each open face, with `k_dt` = dt/h.
+    #[inline]
+    fn pressure_row(&self, c: usize, k_dt: f64) -> Row {
+        let g = &self.grid;
+        let h = g.h;
+        let s = &self.scratch;
+        let cn = s.cap_new[c];
+        let pc = self.p[c];
+        let mut diag = cn;
+        let mut b = (self.cap[c] - cn) * pc;
+        let mut col = [u32::MAX; WIDTH];
+        let mut coef = [0.0; WIDTH];
+        let mut k = 0;
+        for a in 0..g.ndim {
+            let sa = g.stride[a];
+            for (f, nb, sigma) in [(c, c - sa, -1.0), (c + sa, c + sa, 1.0)] {
+                let fi = g.image[f] as usize;
+                match s.face[a][fi] {
+                    Face::Open => {
+                        let ep = s.ep[a][fi];
+                        let d = s.dcoef[a][fi];
+                        let pn = self.p[nb];
+                        b -= k_dt * ep * (sigma * s.uhat[a][fi] + d * (pc - pn) / h);
+                        let af = k_dt * ep * d / h;
+                        diag += af;
+                        let nbi = g.image[nb] as usize;
+                        if g.kind[nbi] == CellKind::Fluid {
+                            col[k] = s.slot[nbi];
+                            coef[k] = af;
+                            k += 1;
                         }
-                        Face::Closed | Face::None => {}
                     }
+                    Face::Closed | Face::None => {}
                 }
             }
-            s.mat.diag.push(diag);
-            s.mat.col.push(col);
-            s.mat.coef.push(coef);
-            s.rhs.push(b);
         }
+        Row {
+            diag,
+            col,
+            coef,
+            rhs: b,
+        }
+    }
+
+    /// Solve the pressure system and add the correction to p.
+    fn solve_pressure(&mut self) -> SolveReport {
+        let s = &mut self.scratch;
         let n = s.rows.len();
         resize(&mut s.x, n);
         let solve = s.pcg.solve(&s.mat, &s.rhs, &mut s.x, RTOL, ATOL, MAX_ITER);
         for (r, &c) in s.rows.iter().enumerate() {
             self.p[c as usize] += s.x[r];
         }
-        g.sync(&mut self.p);
+        self.grid.sync(&mut self.p);
+        solve
+    }
 
-        // 3. New face velocities; what left through open boundaries.
+    /// Step 3, the new face velocities from the new pressure; returns the
+    /// gas that left through open boundaries, as Σ dt/h ε_f p̄_f u_f.
+    fn correct_faces(&mut self, dt: f64) -> f64 {
+        let g = &self.grid;
+        let (len, h) = (g.len(), g.h);
+        let k_dt = dt / h;
+        let s = &self.scratch;
         let mut outflow = 0.0;
-        for a in 0..ndim {
+        for a in 0..g.ndim {
             let sa = g.stride[a];
             for f in 0..len {
                 match s.face[a][f] {
@@ -387,18 +466,33 @@ impl GasPhase {
             }
             g.sync(&mut self.u[a]);
         }
-        std::mem::swap(&mut self.eps, &mut s.eps_new);
-        std::mem::swap(&mut self.cap, &mut s.cap_new);
-        let outflow_mass = outflow * g.cell_volume() / c2;
-        self.stats.steps += 1;
-        self.stats.iterations += u64::from(solve.iterations);
-        self.stats.max_iterations = self.stats.max_iterations.max(solve.iterations);
-        self.stats.max_residual = self.stats.max_residual.max(solve.residual);
-        self.stats.unconverged += u64::from(!solve.converged);
-        self.stats.outflow_mass += outflow_mass;
-        StepReport {
-            solve,
-            outflow_mass,
-        }
+        outflow
     }
+
+    /// Add the step's solve and outflow to the running statistics.
+    fn record_step(&mut self, solve: &SolveReport, outflow_mass: f64) {
+        let st = &mut self.stats;
+        st.steps += 1;
+        st.iterations += u64::from(solve.iterations);
+        st.max_iterations = st.max_iterations.max(solve.iterations);
+        st.max_residual = st.max_residual.max(solve.residual);
+        st.unconverged += u64::from(!solve.converged);
+        st.outflow_mass += outflow_mass;
+    }
+}
+
+/// What the predictor gives one open face.
+struct Predicted {
+    uhat: f64,
+    dcoef: f64,
+    ep: f64,
+    visc: f64,
+}
+
+/// One row of the pressure system before it is pushed.
+struct Row {
+    diag: f64,
+    col: [u32; WIDTH],
+    coef: [f64; WIDTH],
+    rhs: f64,
 }
