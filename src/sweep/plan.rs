@@ -193,26 +193,90 @@ pub fn parse_with(
     file: &Path,
     sets: &[(FieldPath, toml::Value)],
 ) -> Result<Sweep, SweepError> {
-    let invalid = |field: &str, what: String| SweepError::Invalid {
+    let raw = read_raw(text, file)?;
+    let base = load_base(&raw, file, sets)?;
+    let name = sweep_name(&raw, file);
+    let stored_text = stored_text(text, &raw, &name, base.is_file, sets);
+    let varied = Varied::collect(&raw, file)?;
+    let combos = varied.combinations();
+    let total = combos.len() * raw.replicates as usize;
+    if total > MAX_RUNS {
+        return Err(invalid(
+            file,
+            "axes",
+            format!("{total} runs: at most {MAX_RUNS} in one sweep"),
+        ));
+    }
+    let mut runs: Vec<PlannedRun> = vec![];
+    for combo in &combos {
+        let point = build_point(combo, &varied, &base.doc, file)?;
+        for r in 0..raw.replicates {
+            runs.push(plan_run(&point, r, raw.replicates, file)?);
+        }
+    }
+    check_unique_names(&runs, file)?;
+    check_plots(&raw.plots, file)?;
+    Ok(Sweep {
+        file: file.to_path_buf(),
+        name,
+        text: text.to_string(),
+        stored_text,
+        base_file_text: base.is_file.then_some(base.text),
+        base: base.label,
+        base_hash: hash_text(&toml::to_string(&base.doc).expect("a TOML value serialises")),
+        parameters: varied.parameters,
+        replicates: raw.replicates,
+        runs,
+        plots: raw.plots,
+    })
+}
+
+/// The error for a bad `field` of the sweep `file`.
+fn invalid(file: &Path, field: &str, what: String) -> SweepError {
+    SweepError::Invalid {
         file: file.to_path_buf(),
         field: field.to_string(),
         what,
-    };
+    }
+}
+
+/// The sweep file as written, with its replicate count checked.
+fn read_raw(text: &str, file: &Path) -> Result<RawSweep, SweepError> {
     let raw: RawSweep = toml::from_str(text).map_err(|e| SweepError::Syntax {
         file: file.to_path_buf(),
         message: e.to_string(),
     })?;
     if raw.replicates == 0 || raw.replicates > MAX_REPLICATES {
         return Err(invalid(
+            file,
             "replicates",
             format!("must be 1 to {MAX_REPLICATES}, not {}", raw.replicates),
         ));
     }
+    Ok(raw)
+}
 
-    // The base case, with every default written out.
+/// The base case every run starts from.
+struct Base {
+    /// The case file's or preset's text.
+    text: String,
+    /// `preset:NAME` or the file's path.
+    label: String,
+    is_file: bool,
+    /// The case with every default written out and the fixed values set.
+    doc: toml::Value,
+}
+
+/// Find and parse the base case (a file beside the sweep file, else a
+/// preset) and apply the fixed values: the file's `[set]`, then `sets`.
+fn load_base(
+    raw: &RawSweep,
+    file: &Path,
+    sets: &[(FieldPath, toml::Value)],
+) -> Result<Base, SweepError> {
     let dir = file.parent().unwrap_or(Path::new("."));
     let base_path = dir.join(&raw.base);
-    let (base_text, base_label, base_is_file) = if base_path.is_file() {
+    let (text, label, is_file) = if base_path.is_file() {
         let t = std::fs::read_to_string(&base_path).map_err(|source| SweepError::Io {
             path: base_path.clone(),
             source,
@@ -222,6 +286,7 @@ pub fn parse_with(
         (p.text, format!("preset:{}", p.name), false)
     } else {
         return Err(invalid(
+            file,
             "base",
             format!(
                 "'{}' is neither a case file (looked for {}) nor a built-in case (`diefill presets` lists them)",
@@ -230,221 +295,295 @@ pub fn parse_with(
             ),
         ));
     };
-    let loaded = scenario::parse_any(&base_text, Path::new(&base_label))
-        .map_err(|e| invalid("base", e.to_string()))?;
-    let mut base_doc = super::path::resolved_document(&loaded);
-    // Fixed values: the file's [set], then the command line's --set.
+    let loaded = scenario::parse_any(&text, Path::new(&label))
+        .map_err(|e| invalid(file, "base", e.to_string()))?;
+    let mut doc = super::path::resolved_document(&loaded);
     let mut fixed: Vec<(FieldPath, toml::Value, String)> = vec![];
     for (k, v) in &raw.set {
         let field = format!("set.\"{k}\"");
-        let p = FieldPath::parse(k).map_err(|e| invalid(&field, e.to_string()))?;
+        let p = FieldPath::parse(k).map_err(|e| invalid(file, &field, e.to_string()))?;
         fixed.push((p, v.clone(), field));
     }
     for (p, v) in sets {
         fixed.push((p.clone(), v.clone(), "--set".into()));
     }
     for (p, v, field) in &fixed {
-        p.set(&mut base_doc, v.clone())
-            .map_err(|e| invalid(field, e.to_string()))?;
+        p.set(&mut doc, v.clone())
+            .map_err(|e| invalid(file, field, e.to_string()))?;
     }
-    let name = raw.name.clone().unwrap_or_else(|| {
+    Ok(Base {
+        text,
+        label,
+        is_file,
+        doc,
+    })
+}
+
+/// The sweep's name: as given, else the file's stem.
+fn sweep_name(raw: &RawSweep, file: &Path) -> String {
+    raw.name.clone().unwrap_or_else(|| {
         file.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "sweep".into())
-    });
-    let stored_text = {
-        let mut t: toml::Table = toml::from_str(text).expect("parsed above");
-        // Stored as sweep.toml, a sweep named after its file would be
-        // renamed "sweep" when resumed: write its name out.
-        let unnamed = raw.name.is_none();
-        if unnamed {
-            t.insert("name".into(), toml::Value::String(name.clone()));
-        }
-        if base_is_file {
-            t.insert("base".into(), toml::Value::String("base.toml".into()));
-        }
-        if !sets.is_empty() {
-            let mut set = raw.set.clone();
-            for (p, v) in sets {
-                set.insert(p.text.clone(), v.clone());
-            }
-            t.insert("set".into(), toml::Value::Table(set));
-        }
-        if base_is_file || !sets.is_empty() || unnamed {
-            toml::to_string(&t).expect("a TOML table serialises")
-        } else {
-            text.to_string()
-        }
-    };
+    })
+}
 
-    // Axes and listed points.
-    let mut parameters: Vec<String> = vec![];
-    let mut paths: Vec<FieldPath> = vec![];
-    let add_parameter = |parameters: &mut Vec<String>,
-                         paths: &mut Vec<FieldPath>,
-                         p: &str,
-                         field: &str|
-     -> Result<usize, SweepError> {
-        if let Some(k) = parameters.iter().position(|q| q == p) {
+/// The text stored as `sweep.toml`, which must resume alone: the name
+/// written out, a base file referred to as `base.toml`, `sets` merged
+/// into `[set]`; the text as given when none of these apply.
+fn stored_text(
+    text: &str,
+    raw: &RawSweep,
+    name: &str,
+    base_is_file: bool,
+    sets: &[(FieldPath, toml::Value)],
+) -> String {
+    let mut t: toml::Table = toml::from_str(text).expect("parsed above");
+    // Stored as sweep.toml, a sweep named after its file would be
+    // renamed "sweep" when resumed: write its name out.
+    let unnamed = raw.name.is_none();
+    if unnamed {
+        t.insert("name".into(), toml::Value::String(name.to_string()));
+    }
+    if base_is_file {
+        t.insert("base".into(), toml::Value::String("base.toml".into()));
+    }
+    if !sets.is_empty() {
+        let mut set = raw.set.clone();
+        for (p, v) in sets {
+            set.insert(p.text.clone(), v.clone());
+        }
+        t.insert("set".into(), toml::Value::Table(set));
+    }
+    if base_is_file || !sets.is_empty() || unnamed {
+        toml::to_string(&t).expect("a TOML table serialises")
+    } else {
+        text.to_string()
+    }
+}
+
+/// One combination of varied values: (parameter index, value) pairs.
+type Combo = Vec<(usize, toml::Value)>;
+
+/// The varied fields and their values: the listed points, then the axes.
+struct Varied {
+    /// Each varied field as written, in order of first appearance.
+    parameters: Vec<String>,
+    /// The same, parsed.
+    paths: Vec<FieldPath>,
+    /// The listed points (one empty point when there are none).
+    listed: Vec<Combo>,
+    /// Each axis: its parameter index and values.
+    axes: Vec<(usize, Vec<toml::Value>)>,
+}
+
+impl Varied {
+    /// Collect the parameters of the listed points and the axes, rejecting
+    /// a field varied twice, an empty axis and a varied seed with
+    /// replicates.
+    fn collect(raw: &RawSweep, file: &Path) -> Result<Varied, SweepError> {
+        let mut v = Varied {
+            parameters: vec![],
+            paths: vec![],
+            listed: vec![],
+            axes: vec![],
+        };
+        for (i, pt) in raw.points.iter().enumerate() {
+            let mut row = vec![];
+            for (k, value) in pt {
+                let field = format!("points[{i}].\"{k}\"");
+                row.push((v.add(k, &field, raw, file)?, value.clone()));
+            }
+            v.listed.push(row);
+        }
+        for (i, a) in raw.axes.iter().enumerate() {
+            let field = format!("axes[{i}].path");
+            if v.parameters.contains(&a.path) {
+                return Err(invalid(
+                    file,
+                    &field,
+                    format!(
+                        "'{}' is varied twice (in another axis or in the listed points)",
+                        a.path
+                    ),
+                ));
+            }
+            if a.values.is_empty() {
+                return Err(invalid(
+                    file,
+                    &format!("axes[{i}].values"),
+                    "needs at least one value".into(),
+                ));
+            }
+            let k = v.add(&a.path, &field, raw, file)?;
+            v.axes.push((k, a.values.clone()));
+        }
+        if v.listed.is_empty() {
+            v.listed.push(vec![]);
+        }
+        Ok(v)
+    }
+
+    /// The index of parameter `p` (named `field` in messages), added if new.
+    fn add(
+        &mut self,
+        p: &str,
+        field: &str,
+        raw: &RawSweep,
+        file: &Path,
+    ) -> Result<usize, SweepError> {
+        if let Some(k) = self.parameters.iter().position(|q| q == p) {
             return Ok(k);
         }
-        let fp = FieldPath::parse(p).map_err(|e| invalid(field, e.to_string()))?;
+        let fp = FieldPath::parse(p).map_err(|e| invalid(file, field, e.to_string()))?;
         if fp.text == "seed" && raw.replicates > 1 {
             return Err(invalid(
+                file,
                 field,
                 "'seed' cannot be varied together with replicates > 1 (replicates set the seeds)"
                     .into(),
             ));
         }
-        parameters.push(p.to_string());
-        paths.push(fp);
-        Ok(parameters.len() - 1)
+        self.parameters.push(p.to_string());
+        self.paths.push(fp);
+        Ok(self.parameters.len() - 1)
+    }
+
+    /// Cartesian product: listed points × axes, first axis outermost.
+    fn combinations(&self) -> Vec<Combo> {
+        let mut combos: Vec<Combo> = self.listed.clone();
+        for (k, values) in &self.axes {
+            let mut next = Vec::with_capacity(combos.len() * values.len());
+            for c in &combos {
+                for v in values {
+                    let mut c = c.clone();
+                    c.push((*k, v.clone()));
+                    next.push(c);
+                }
+            }
+            combos = next;
+        }
+        combos
+    }
+}
+
+/// A point's name: `path=value` of each parameter it sets, or `base`.
+fn point_name(parameters: &[String], values: &[Option<toml::Value>]) -> String {
+    let parts: Vec<String> = parameters
+        .iter()
+        .zip(values)
+        .filter_map(|(p, v)| {
+            v.as_ref()
+                .map(|v| format!("{}={}", name_part(p), name_part(&value_label(v))))
+        })
+        .collect();
+    if parts.is_empty() {
+        "base".to_string()
+    } else {
+        parts.join("_")
+    }
+}
+
+/// One point of the sweep: its values set on the base case.
+struct Point {
+    name: String,
+    /// Value of each parameter (None: the base value).
+    values: Vec<Option<toml::Value>>,
+    doc: toml::Value,
+    /// The seed of its first replicate.
+    base_seed: u64,
+}
+
+/// Set one combination's values on the base case and read its seed.
+fn build_point(
+    combo: &Combo,
+    varied: &Varied,
+    base_doc: &toml::Value,
+    file: &Path,
+) -> Result<Point, SweepError> {
+    let mut values: Vec<Option<toml::Value>> = vec![None; varied.parameters.len()];
+    for (k, v) in combo {
+        values[*k] = Some(v.clone());
+    }
+    let point_name = point_name(&varied.parameters, &values);
+    let mut doc = base_doc.clone();
+    for (k, v) in combo {
+        let label = format!("{file}: run {point_name}", file = file.display());
+        varied.paths[*k]
+            .set(&mut doc, v.clone())
+            .map_err(|e| SweepError::Invalid {
+                file: PathBuf::from(label),
+                field: varied.parameters[*k].clone(),
+                what: e.to_string(),
+            })?;
+    }
+    let base_seed = match doc.get("seed") {
+        Some(toml::Value::Integer(s)) if *s >= 0 => *s as u64,
+        Some(other) => {
+            return Err(invalid(
+                file,
+                "seed",
+                format!("run {point_name}: seed must be an integer >= 0, not {other}"),
+            ));
+        }
+        None => 1,
     };
-    let mut listed: Vec<Vec<(usize, toml::Value)>> = vec![];
-    for (i, pt) in raw.points.iter().enumerate() {
-        let mut row = vec![];
-        for (k, v) in pt {
-            let field = format!("points[{i}].\"{k}\"");
-            row.push((
-                add_parameter(&mut parameters, &mut paths, k, &field)?,
-                v.clone(),
-            ));
-        }
-        listed.push(row);
-    }
-    let mut axes: Vec<(usize, Vec<toml::Value>)> = vec![];
-    for (i, a) in raw.axes.iter().enumerate() {
-        let field = format!("axes[{i}].path");
-        if parameters.contains(&a.path) {
-            return Err(invalid(
-                &field,
-                format!(
-                    "'{}' is varied twice (in another axis or in the listed points)",
-                    a.path
-                ),
-            ));
-        }
-        if a.values.is_empty() {
-            return Err(invalid(
-                &format!("axes[{i}].values"),
-                "needs at least one value".into(),
-            ));
-        }
-        axes.push((
-            add_parameter(&mut parameters, &mut paths, &a.path, &field)?,
-            a.values.clone(),
-        ));
-    }
-    if listed.is_empty() {
-        listed.push(vec![]);
-    }
+    Ok(Point {
+        name: point_name,
+        values,
+        doc,
+        base_seed,
+    })
+}
 
-    // Cartesian product: listed points × axes, first axis outermost.
-    let mut combos: Vec<Vec<(usize, toml::Value)>> = listed;
-    for (k, values) in &axes {
-        let mut next = Vec::with_capacity(combos.len() * values.len());
-        for c in &combos {
-            for v in values {
-                let mut c = c.clone();
-                c.push((*k, v.clone()));
-                next.push(c);
-            }
-        }
-        combos = next;
+/// Replicate `r` of `replicates` of a point: its case built and validated,
+/// its cost estimated.
+fn plan_run(point: &Point, r: u32, replicates: u32, file: &Path) -> Result<PlannedRun, SweepError> {
+    let name = if replicates > 1 {
+        format!("{}_rep{r}", point.name)
+    } else {
+        point.name.clone()
+    };
+    let seed = point.base_seed + r as u64;
+    let mut d = point.doc.clone();
+    if let Some(t) = d.as_table_mut() {
+        t.insert("seed".into(), toml::Value::Integer(seed as i64));
     }
-    let total = combos.len() * raw.replicates as usize;
-    if total > MAX_RUNS {
-        return Err(invalid(
-            "axes",
-            format!("{total} runs: at most {MAX_RUNS} in one sweep"),
-        ));
-    }
+    let case_text = toml::to_string(&d).expect("a TOML value serialises");
+    let label = PathBuf::from(format!("{} [run {name}]", file.display()));
+    let l = scenario::parse_any(&case_text, &label).map_err(SweepError::Case)?;
+    let resolved = l.case.to_toml();
+    let dt = l.case.time_step_fraction * case_rayleigh_step(&l.case);
+    let steps = if dt > 0.0 && dt.is_finite() {
+        l.case.end_time / dt
+    } else {
+        1.0
+    };
+    let gas = if l.case.gas.as_ref().is_some_and(|g| g.enabled) {
+        1.2
+    } else {
+        1.0
+    };
+    Ok(PlannedRun {
+        point: point.name.clone(),
+        values: point.values.clone(),
+        replicate: r,
+        seed,
+        scenario_text: l.scenario.as_ref().map(scenario::scenario_to_toml),
+        case_hash: hash_text(&resolved),
+        bed_key: l.case.settle.is_some().then(|| bed_key(&l.case)),
+        cost: l.case.particles.len() as f64 * steps * gas,
+        case: l.case,
+        name,
+    })
+}
 
-    let mut runs: Vec<PlannedRun> = vec![];
-    for combo in combos {
-        let mut values: Vec<Option<toml::Value>> = vec![None; parameters.len()];
-        for (k, v) in &combo {
-            values[*k] = Some(v.clone());
-        }
-        let point_name = {
-            let parts: Vec<String> = parameters
-                .iter()
-                .zip(&values)
-                .filter_map(|(p, v)| {
-                    v.as_ref()
-                        .map(|v| format!("{}={}", name_part(p), name_part(&value_label(v))))
-                })
-                .collect();
-            if parts.is_empty() {
-                "base".to_string()
-            } else {
-                parts.join("_")
-            }
-        };
-        let mut doc = base_doc.clone();
-        for (k, v) in &combo {
-            let label = format!("{file}: run {point_name}", file = file.display());
-            paths[*k]
-                .set(&mut doc, v.clone())
-                .map_err(|e| SweepError::Invalid {
-                    file: PathBuf::from(label),
-                    field: parameters[*k].clone(),
-                    what: e.to_string(),
-                })?;
-        }
-        let base_seed = match doc.get("seed") {
-            Some(toml::Value::Integer(s)) if *s >= 0 => *s as u64,
-            Some(other) => {
-                return Err(invalid(
-                    "seed",
-                    format!("run {point_name}: seed must be an integer >= 0, not {other}"),
-                ));
-            }
-            None => 1,
-        };
-        for r in 0..raw.replicates {
-            let name = if raw.replicates > 1 {
-                format!("{point_name}_rep{r}")
-            } else {
-                point_name.clone()
-            };
-            let seed = base_seed + r as u64;
-            let mut d = doc.clone();
-            if let Some(t) = d.as_table_mut() {
-                t.insert("seed".into(), toml::Value::Integer(seed as i64));
-            }
-            let case_text = toml::to_string(&d).expect("a TOML value serialises");
-            let label = PathBuf::from(format!("{} [run {name}]", file.display()));
-            let l = scenario::parse_any(&case_text, &label).map_err(SweepError::Case)?;
-            let resolved = l.case.to_toml();
-            let dt = l.case.time_step_fraction * case_rayleigh_step(&l.case);
-            let steps = if dt > 0.0 && dt.is_finite() {
-                l.case.end_time / dt
-            } else {
-                1.0
-            };
-            let gas = if l.case.gas.as_ref().is_some_and(|g| g.enabled) {
-                1.2
-            } else {
-                1.0
-            };
-            runs.push(PlannedRun {
-                point: point_name.clone(),
-                values: values.clone(),
-                replicate: r,
-                seed,
-                scenario_text: l.scenario.as_ref().map(scenario::scenario_to_toml),
-                case_hash: hash_text(&resolved),
-                bed_key: l.case.settle.is_some().then(|| bed_key(&l.case)),
-                cost: l.case.particles.len() as f64 * steps * gas,
-                case: l.case,
-                name,
-            });
-        }
-    }
+/// Reject two runs of one name (a point listed twice).
+fn check_unique_names(runs: &[PlannedRun], file: &Path) -> Result<(), SweepError> {
     for (i, a) in runs.iter().enumerate() {
         if let Some(b) = runs[..i].iter().find(|b| b.name == a.name) {
             return Err(invalid(
+                file,
                 "points",
                 format!(
                     "two runs have the same name '{}' ({:?} and {:?}): the points repeat",
@@ -453,9 +592,15 @@ pub fn parse_with(
             ));
         }
     }
-    for (i, p) in raw.plots.iter().enumerate() {
+    Ok(())
+}
+
+/// Reject a requested plot without axes or with a name unfit for a file.
+fn check_plots(plots: &[PlotSpec], file: &Path) -> Result<(), SweepError> {
+    for (i, p) in plots.iter().enumerate() {
         if p.x.trim().is_empty() || p.y.trim().is_empty() {
             return Err(invalid(
+                file,
                 &format!("plots[{i}]"),
                 "x and y must name a parameter or a summary key".into(),
             ));
@@ -467,24 +612,13 @@ pub fn parse_with(
                     .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)))
         {
             return Err(invalid(
+                file,
                 &format!("plots[{i}].name"),
                 format!("'{n}': use letters, digits, '.', '_' and '-' only"),
             ));
         }
     }
-    Ok(Sweep {
-        file: file.to_path_buf(),
-        name,
-        text: text.to_string(),
-        stored_text,
-        base_file_text: base_is_file.then_some(base_text),
-        base: base_label,
-        base_hash: hash_text(&toml::to_string(&base_doc).expect("a TOML value serialises")),
-        parameters,
-        replicates: raw.replicates,
-        runs,
-        plots: raw.plots,
-    })
+    Ok(())
 }
 
 #[cfg(test)]
