@@ -74,9 +74,8 @@ fn run_row(sweep: &Sweep, out: &Path, r: &RunResult) -> String {
     row
 }
 
-/// The page.
+/// The page: a header with the sweep's facts and contents, then its sections.
 pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
-    let finished = agg.results.iter().filter(|r| r.summary.is_some()).count();
     let gifs: Vec<&str> = if agg.results.len() <= ANIMATED_RUNS {
         agg.results
             .iter()
@@ -87,6 +86,27 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
         vec![]
     };
     let mut h = String::new();
+    header(&mut h, sweep, agg, !gifs.is_empty());
+    runs_table(&mut h, sweep, out, agg);
+    if !gifs.is_empty() {
+        animations(&mut h, &gifs);
+    }
+    if sweep.replicates > 1 {
+        replicate_means(&mut h, agg);
+    }
+    if !agg.fits.is_empty() {
+        critical_velocity(&mut h, agg);
+    }
+    plots(&mut h, out, agg);
+    files(&mut h, out);
+    sweep_file(&mut h, sweep);
+    h
+}
+
+/// The document head, the title, the facts line and the contents links;
+/// `animated`: the page shows animations.
+fn header(h: &mut String, sweep: &Sweep, agg: &Aggregate, animated: bool) {
+    let finished = agg.results.iter().filter(|r| r.summary.is_some()).count();
     let _ = write!(
         h,
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
@@ -110,10 +130,10 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
                 .collect::<Vec<_>>()
                 .join(", ")
         },
-        a = if gifs.is_empty() {
-            ""
-        } else {
+        a = if animated {
             "<a href=\"#animations\">Animations</a>"
+        } else {
+            ""
         },
         g = if sweep.replicates > 1 {
             "<a href=\"#groups\">Replicate means</a>"
@@ -126,8 +146,10 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
             "<a href=\"#vc\">Critical velocity</a>"
         },
     );
+}
 
-    // Runs.
+/// The runs: parameters, seed, key results, each linked to its report.
+fn runs_table(h: &mut String, sweep: &Sweep, out: &Path, agg: &Aggregate) {
     h.push_str("<h2 id=\"runs\">Runs</h2>\n<table>\n<tr><th>run</th>");
     for p in &sweep.parameters {
         let _ = write!(h, "<th><code>{}</code></th>", html(p));
@@ -143,102 +165,105 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
         h.push_str(&run_row(sweep, out, r));
     }
     h.push_str("</table>\n");
+}
 
-    // Animations of small sweeps (e.g. vacuum and air side by side).
-    if !gifs.is_empty() {
-        h.push_str("<h2 id=\"animations\">Animations</h2>\n<div class=\"grid plots\">\n");
-        for n in gifs {
-            let rel = format!("runs/{n}/animation.gif");
-            let _ = writeln!(
-                h,
-                "<figure><img class=\"anim\" src=\"{}\" alt=\"animation of {}\"><figcaption><code>{}</code></figcaption></figure>",
-                href(&rel),
-                html(n),
-                html(n)
-            );
-        }
-        h.push_str("</div>\n");
-    }
-
-    // Replicate means.
-    if sweep.replicates > 1 {
-        h.push_str(
-            "<h2 id=\"groups\">Replicate means</h2>\n<table>\n<tr><th>point</th><th>finished</th>",
+/// Animations of small sweeps (e.g. vacuum and air side by side).
+fn animations(h: &mut String, gifs: &[&str]) {
+    h.push_str("<h2 id=\"animations\">Animations</h2>\n<div class=\"grid plots\">\n");
+    for n in gifs {
+        let rel = format!("runs/{n}/animation.gif");
+        let _ = writeln!(
+            h,
+            "<figure><img class=\"anim\" src=\"{}\" alt=\"animation of {}\"><figcaption><code>{}</code></figcaption></figure>",
+            href(&rel),
+            html(n),
+            html(n)
         );
-        for (_, t) in COLUMNS.iter().take(5) {
-            let _ = write!(h, "<th>{} mean ± s.d.</th>", html(t));
+    }
+    h.push_str("</div>\n");
+}
+
+/// Mean ± standard deviation of the key results over each point's
+/// replicates.
+fn replicate_means(h: &mut String, agg: &Aggregate) {
+    h.push_str(
+        "<h2 id=\"groups\">Replicate means</h2>\n<table>\n<tr><th>point</th><th>finished</th>",
+    );
+    for (_, t) in COLUMNS.iter().take(5) {
+        let _ = write!(h, "<th>{} mean ± s.d.</th>", html(t));
+    }
+    h.push_str("</tr>\n");
+    let mut seen: Vec<&str> = vec![];
+    for r in &agg.results {
+        if seen.contains(&r.run.point.as_str()) {
+            continue;
+        }
+        seen.push(&r.run.point);
+        let members: Vec<&RunResult> = agg
+            .results
+            .iter()
+            .filter(|q| q.run.point == r.run.point)
+            .collect();
+        let done: Vec<_> = members.iter().filter_map(|q| q.summary.as_ref()).collect();
+        let _ = write!(
+            h,
+            "<tr><td><code>{}</code></td><td class=\"num\">{}/{}</td>",
+            html(&r.run.point),
+            done.len(),
+            members.len()
+        );
+        for (k, _) in COLUMNS.iter().take(5) {
+            let xs: Vec<f64> = done.iter().filter_map(|s| s.get(*k)?.as_f64()).collect();
+            let (m, s) = super::aggregate::mean_std(&xs);
+            let text = match (m, s) {
+                (Some(m), Some(s)) => format!("{} ± {}", number(m), number(s)),
+                (Some(m), None) => number(m),
+                _ => "–".into(),
+            };
+            let _ = write!(h, "<td class=\"num\">{}</td>", html(&text));
         }
         h.push_str("</tr>\n");
-        let mut seen: Vec<&str> = vec![];
-        for r in &agg.results {
-            if seen.contains(&r.run.point.as_str()) {
-                continue;
-            }
-            seen.push(&r.run.point);
-            let members: Vec<&RunResult> = agg
-                .results
-                .iter()
-                .filter(|q| q.run.point == r.run.point)
-                .collect();
-            let done: Vec<_> = members.iter().filter_map(|q| q.summary.as_ref()).collect();
-            let _ = write!(
-                h,
-                "<tr><td><code>{}</code></td><td class=\"num\">{}/{}</td>",
-                html(&r.run.point),
-                done.len(),
-                members.len()
-            );
-            for (k, _) in COLUMNS.iter().take(5) {
-                let xs: Vec<f64> = done.iter().filter_map(|s| s.get(*k)?.as_f64()).collect();
-                let (m, s) = super::aggregate::mean_std(&xs);
-                let text = match (m, s) {
-                    (Some(m), Some(s)) => format!("{} ± {}", number(m), number(s)),
-                    (Some(m), None) => number(m),
-                    _ => "–".into(),
+    }
+    h.push_str("</table>\n");
+}
+
+/// The critical-velocity fits, one row per group.
+fn critical_velocity(h: &mut String, agg: &Aggregate) {
+    h.push_str("<h2 id=\"vc\">Critical velocity</h2>\n<p>Fit of δ = (v<sub>c</sub>/v<sub>s</sub>)<sup>α</sup> to the runs with 0 &lt; δ &lt; 1 (physics.md Eq. 3.26–3.27), per group of runs that differ only in the shoe speed.</p>\n\
+         <table>\n<tr><th>group</th><th>v<sub>c</sub> (m/s)</th><th>α</th><th>R²</th><th>points / runs</th></tr>\n");
+    for f in &agg.fits {
+        match &f.fit {
+            Ok(x) => {
+                let pm = |v: f64, e: Option<f64>| match e {
+                    Some(e) => format!("{} ± {}", number(v), number(e)),
+                    None => number(v),
                 };
-                let _ = write!(h, "<td class=\"num\">{}</td>", html(&text));
+                let _ = writeln!(
+                    h,
+                    "<tr><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{} / {}</td></tr>",
+                    html(&f.label),
+                    html(&pm(x.v_c, x.v_c_stderr)),
+                    html(&pm(x.alpha, x.alpha_stderr)),
+                    number(x.r_squared),
+                    x.points,
+                    x.runs
+                );
             }
-            h.push_str("</tr>\n");
-        }
-        h.push_str("</table>\n");
-    }
-
-    // Critical velocity.
-    if !agg.fits.is_empty() {
-        h.push_str("<h2 id=\"vc\">Critical velocity</h2>\n<p>Fit of δ = (v<sub>c</sub>/v<sub>s</sub>)<sup>α</sup> to the runs with 0 &lt; δ &lt; 1 (physics.md Eq. 3.26–3.27), per group of runs that differ only in the shoe speed.</p>\n\
-             <table>\n<tr><th>group</th><th>v<sub>c</sub> (m/s)</th><th>α</th><th>R²</th><th>points / runs</th></tr>\n");
-        for f in &agg.fits {
-            match &f.fit {
-                Ok(x) => {
-                    let pm = |v: f64, e: Option<f64>| match e {
-                        Some(e) => format!("{} ± {}", number(v), number(e)),
-                        None => number(v),
-                    };
-                    let _ = writeln!(
-                        h,
-                        "<tr><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{} / {}</td></tr>",
-                        html(&f.label),
-                        html(&pm(x.v_c, x.v_c_stderr)),
-                        html(&pm(x.alpha, x.alpha_stderr)),
-                        number(x.r_squared),
-                        x.points,
-                        x.runs
-                    );
-                }
-                Err(e) => {
-                    let _ = writeln!(
-                        h,
-                        "<tr><td>{}</td><td colspan=\"4\">no fit: {}</td></tr>",
-                        html(&f.label),
-                        html(e)
-                    );
-                }
+            Err(e) => {
+                let _ = writeln!(
+                    h,
+                    "<tr><td>{}</td><td colspan=\"4\">no fit: {}</td></tr>",
+                    html(&f.label),
+                    html(e)
+                );
             }
         }
-        h.push_str("</table>\n");
     }
+    h.push_str("</table>\n");
+}
 
-    // Plots.
+/// Every plot image in the sweep directory, with a link to its data.
+fn plots(h: &mut String, out: &Path, agg: &Aggregate) {
     h.push_str("<h2 id=\"plots\">Plots</h2>\n<div class=\"grid plots\">\n");
     let mut any = false;
     for p in &agg.files {
@@ -264,8 +289,10 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
     if !any {
         h.push_str("<p>No plots yet: no run has finished.</p>\n");
     }
+}
 
-    // Files.
+/// Links to the sweep directory's result files that exist.
+fn files(h: &mut String, out: &Path) {
     h.push_str("<h2 id=\"files\">Files</h2>\n<ul>\n");
     for name in [
         "results.csv",
@@ -281,10 +308,13 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
         }
     }
     h.push_str("</ul>\n");
+}
+
+/// The sweep file as given, with a link to the stored copy.
+fn sweep_file(h: &mut String, sweep: &Sweep) {
     let _ = write!(
         h,
         "<h2 id=\"sweep\">Sweep file</h2>\n<p><a href=\"sweep.toml\">sweep.toml</a></p>\n<pre>{}</pre>\n</body>\n</html>\n",
         html(&sweep.text)
     );
-    h
 }
