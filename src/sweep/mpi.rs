@@ -79,38 +79,16 @@ pub fn run(
         .build()
         .map_err(|e| SweepError::Failed(format!("cannot start {threads} threads: {e}")))?;
     if world.rank() != 0 {
-        let root = world.process_at_rank(0);
-        let mut report = [NONE, 0];
-        loop {
-            root.send_with_tag(&report[..], TAG);
-            let (msg, _) = root.receive_vec_with_tag::<u64>(TAG);
-            if msg[0] == NONE {
-                return Ok(None);
-            }
-            let i = msg[0] as usize;
-            let label = format!("rank {}:", world.rank());
-            let st = code_state(msg[1]);
-            let ended = pool.install(|| execute_logged(sweep, i, st, out, None, &label, false));
-            report = [i as u64, ended_code(&ended)];
-        }
+        serve_worker(&world, &pool, sweep, out);
+        return Ok(None);
     }
 
     // Rank 0: check the directory; on an error, stop every worker first.
     let size = world.size() as usize;
-    let stop_all = |world: &mpi::topology::SimpleCommunicator| {
-        let mut stopped = 1;
-        while stopped < size {
-            let (_msg, st) = world.any_process().receive_vec_with_tag::<u64>(TAG);
-            world
-                .process_at_rank(st.source_rank())
-                .send_with_tag(&[NONE, 0][..], TAG);
-            stopped += 1;
-        }
-    };
     let states = match state::prepare(sweep, out) {
         Ok(s) => s,
         Err(e) => {
-            stop_all(&world);
+            stop_all(&world, size);
             return Err(e);
         }
     };
@@ -128,96 +106,7 @@ pub fn run(
             if threads == 1 { "" } else { "s" }
         ),
     );
-    let mut sched = Scheduler::new(sweep, todo, out);
-    let mut tally = Tally::default();
-    let mut keys: Vec<local::Settles> = vec![None; sweep.runs.len()];
-
-    // Rank 0's own worker thread.
-    let (to_local, local_rx) = mpsc::channel::<Option<(usize, RunState)>>();
-    let (local_tx, from_local) = mpsc::channel::<(usize, Ended)>();
-    std::thread::scope(|scope| {
-        let pool = &pool;
-        scope.spawn(move || {
-            while let Ok(Some((i, st))) = local_rx.recv() {
-                let ended =
-                    pool.install(|| execute_logged(sweep, i, st, out, None, "rank 0:", false));
-                if local_tx.send((i, ended)).is_err() {
-                    break;
-                }
-            }
-        });
-        let mut idle_remote: Vec<i32> = vec![];
-        let mut local_idle = true;
-        let mut local_stopped = false;
-        let mut remote_stopped = 0usize;
-        let finish = |i: usize,
-                      ended: &Ended,
-                      tally: &mut Tally,
-                      sched: &mut Scheduler,
-                      keys: &mut Vec<local::Settles>| {
-            tally.record(&sweep.runs[i], ended);
-            sched.done(keys[i].take());
-        };
-        loop {
-            while let Some(status) = world.any_process().immediate_probe_with_tag(TAG) {
-                let (msg, _) = world
-                    .process_at_rank(status.source_rank())
-                    .receive_vec_with_tag::<u64>(TAG);
-                if msg[0] != NONE {
-                    let ended = match msg[1] {
-                        0 => Ended::Finished(serde_json::Value::Null),
-                        1 => Ended::Interrupted,
-                        _ => Ended::Failed("see sweep.log and the run's log.txt".into()),
-                    };
-                    finish(msg[0] as usize, &ended, &mut tally, &mut sched, &mut keys);
-                }
-                idle_remote.push(status.source_rank());
-            }
-            while let Ok((i, ended)) = from_local.try_recv() {
-                finish(i, &ended, &mut tally, &mut sched, &mut keys);
-                local_idle = true;
-            }
-            let stopping = crate::simulation::INTERRUPTED.load(Ordering::Relaxed);
-            // Hand out work, or stop idle workers once nothing is left.
-            let mut still_idle = vec![];
-            for r in idle_remote.drain(..) {
-                let next = if stopping { None } else { sched.next(sweep) };
-                match next {
-                    Some((i, key)) => {
-                        keys[i] = key;
-                        world
-                            .process_at_rank(r)
-                            .send_with_tag(&[i as u64, state_code(states[i])][..], TAG);
-                    }
-                    None if stopping || sched.is_empty() => {
-                        world.process_at_rank(r).send_with_tag(&[NONE, 0][..], TAG);
-                        remote_stopped += 1;
-                    }
-                    None => still_idle.push(r),
-                }
-            }
-            idle_remote = still_idle;
-            if local_idle && !local_stopped {
-                let next = if stopping { None } else { sched.next(sweep) };
-                match next {
-                    Some((i, key)) => {
-                        keys[i] = key;
-                        local_idle = false;
-                        let _ = to_local.send(Some((i, states[i])));
-                    }
-                    None if stopping || sched.is_empty() => {
-                        let _ = to_local.send(None);
-                        local_stopped = true;
-                    }
-                    None => {}
-                }
-            }
-            if local_stopped && remote_stopped + 1 == size {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    });
+    let tally = schedule(&world, &pool, sweep, out, &states, todo);
     log_line(
         out,
         &format!(
@@ -233,4 +122,191 @@ pub fn run(
         ),
     );
     super::outcome(sweep, out, tally).map(Some)
+}
+
+/// A worker rank: ask rank 0 for a run, run it, report how it ended and
+/// ask again, until told to stop.
+fn serve_worker(
+    world: &mpi::topology::SimpleCommunicator,
+    pool: &rayon::ThreadPool,
+    sweep: &Sweep,
+    out: &Path,
+) {
+    let root = world.process_at_rank(0);
+    let mut report = [NONE, 0];
+    loop {
+        root.send_with_tag(&report[..], TAG);
+        let (msg, _) = root.receive_vec_with_tag::<u64>(TAG);
+        if msg[0] == NONE {
+            return;
+        }
+        let i = msg[0] as usize;
+        let label = format!("rank {}:", world.rank());
+        let st = code_state(msg[1]);
+        let ended = pool.install(|| execute_logged(sweep, i, st, out, None, &label, false));
+        report = [i as u64, ended_code(&ended)];
+    }
+}
+
+/// Answer each of the `size - 1` workers' first request with stop.
+fn stop_all(world: &mpi::topology::SimpleCommunicator, size: usize) {
+    let mut stopped = 1;
+    while stopped < size {
+        let (_msg, st) = world.any_process().receive_vec_with_tag::<u64>(TAG);
+        world
+            .process_at_rank(st.source_rank())
+            .send_with_tag(&[NONE, 0][..], TAG);
+        stopped += 1;
+    }
+}
+
+/// Rank 0's scheduler: hand the runs `todo` out to the worker ranks and to
+/// a worker thread of its own until every one has stopped; the tally of
+/// how the runs ended.
+fn schedule(
+    world: &mpi::topology::SimpleCommunicator,
+    pool: &rayon::ThreadPool,
+    sweep: &Sweep,
+    out: &Path,
+    states: &[RunState],
+    todo: Vec<usize>,
+) -> Tally {
+    let mut d = Dispatch {
+        sweep,
+        states,
+        size: world.size() as usize,
+        sched: Scheduler::new(sweep, todo, out),
+        tally: Tally::default(),
+        keys: vec![None; sweep.runs.len()],
+        idle_remote: vec![],
+        local_idle: true,
+        local_stopped: false,
+        remote_stopped: 0,
+    };
+
+    // Rank 0's own worker thread.
+    let (to_local, local_rx) = mpsc::channel::<Option<(usize, RunState)>>();
+    let (local_tx, from_local) = mpsc::channel::<(usize, Ended)>();
+    std::thread::scope(|scope| {
+        scope.spawn(move || {
+            while let Ok(Some((i, st))) = local_rx.recv() {
+                let ended =
+                    pool.install(|| execute_logged(sweep, i, st, out, None, "rank 0:", false));
+                if local_tx.send((i, ended)).is_err() {
+                    break;
+                }
+            }
+        });
+        loop {
+            d.receive_reports(world);
+            while let Ok((i, ended)) = from_local.try_recv() {
+                d.finish(i, &ended);
+                d.local_idle = true;
+            }
+            let stopping = crate::simulation::INTERRUPTED.load(Ordering::Relaxed);
+            // Hand out work, or stop idle workers once nothing is left.
+            d.serve_remote(world, stopping);
+            d.serve_local(&to_local, stopping);
+            if d.local_stopped && d.remote_stopped + 1 == d.size {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    });
+    d.tally
+}
+
+/// Rank 0's bookkeeping of who is working on what.
+struct Dispatch<'a> {
+    sweep: &'a Sweep,
+    states: &'a [RunState],
+    /// Ranks in the world.
+    size: usize,
+    sched: Scheduler,
+    tally: Tally,
+    /// The settled bed each running run settles, if any.
+    keys: Vec<local::Settles>,
+    /// Worker ranks waiting for an answer.
+    idle_remote: Vec<i32>,
+    local_idle: bool,
+    local_stopped: bool,
+    remote_stopped: usize,
+}
+
+impl Dispatch<'_> {
+    /// Record that run `i` ended and free the bed it settled.
+    fn finish(&mut self, i: usize, ended: &Ended) {
+        self.tally.record(&self.sweep.runs[i], ended);
+        self.sched.done(self.keys[i].take());
+    }
+
+    /// Take every waiting worker message: record the run it reports, and
+    /// note the worker as idle.
+    fn receive_reports(&mut self, world: &mpi::topology::SimpleCommunicator) {
+        while let Some(status) = world.any_process().immediate_probe_with_tag(TAG) {
+            let (msg, _) = world
+                .process_at_rank(status.source_rank())
+                .receive_vec_with_tag::<u64>(TAG);
+            if msg[0] != NONE {
+                let ended = match msg[1] {
+                    0 => Ended::Finished(serde_json::Value::Null),
+                    1 => Ended::Interrupted,
+                    _ => Ended::Failed("see sweep.log and the run's log.txt".into()),
+                };
+                self.finish(msg[0] as usize, &ended);
+            }
+            self.idle_remote.push(status.source_rank());
+        }
+    }
+
+    /// Give each idle worker rank a run, or stop it when none is left (or
+    /// on an interrupt); the rest stay idle.
+    fn serve_remote(&mut self, world: &mpi::topology::SimpleCommunicator, stopping: bool) {
+        let mut still_idle = vec![];
+        for r in std::mem::take(&mut self.idle_remote) {
+            let next = if stopping {
+                None
+            } else {
+                self.sched.next(self.sweep)
+            };
+            match next {
+                Some((i, key)) => {
+                    self.keys[i] = key;
+                    world
+                        .process_at_rank(r)
+                        .send_with_tag(&[i as u64, state_code(self.states[i])][..], TAG);
+                }
+                None if stopping || self.sched.is_empty() => {
+                    world.process_at_rank(r).send_with_tag(&[NONE, 0][..], TAG);
+                    self.remote_stopped += 1;
+                }
+                None => still_idle.push(r),
+            }
+        }
+        self.idle_remote = still_idle;
+    }
+
+    /// Likewise for rank 0's own worker thread.
+    fn serve_local(&mut self, to_local: &mpsc::Sender<Option<(usize, RunState)>>, stopping: bool) {
+        if !self.local_idle || self.local_stopped {
+            return;
+        }
+        let next = if stopping {
+            None
+        } else {
+            self.sched.next(self.sweep)
+        };
+        match next {
+            Some((i, key)) => {
+                self.keys[i] = key;
+                self.local_idle = false;
+                let _ = to_local.send(Some((i, self.states[i])));
+            }
+            None if stopping || self.sched.is_empty() => {
+                let _ = to_local.send(None);
+                self.local_stopped = true;
+            }
+            None => {}
+        }
+    }
 }
