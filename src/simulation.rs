@@ -28,7 +28,7 @@ use crate::output::atomic::write_atomic;
 use crate::output::checkpoint::{self, AnyWorld, Checkpoint, FORMAT_VERSION, ObserverState, Stage};
 use crate::output::csv::{CsvFile, num};
 use crate::output::manifest::{Manifest, Session, now_rfc3339};
-use serde_json::{Map, Value, json};
+use crate::output::summary::Summary;
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
 use std::fs::{self, File, OpenOptions};
@@ -79,7 +79,7 @@ impl RunOptions {
 /// How a run ended.
 #[derive(Debug)]
 pub enum RunOutcome {
-    Finished(Value),
+    Finished(Box<Summary>),
     Interrupted { step: u64 },
 }
 
@@ -1040,57 +1040,45 @@ impl<D: Dim + AnyDim> Driver<D> {
             .filter(|s| !s.reused)
             .map(|s| s.steps)
             .unwrap_or(0);
-        let mut s = Map::new();
-        s.insert("particles".into(), json!(n));
-        s.insert("steps".into(), json!(steps));
-        s.insert("dt_s".into(), json!(w.dt));
-        s.insert("rayleigh_dt_s".into(), json!(w.rayleigh_dt));
-        s.insert("end_time_s".into(), json!(w.time));
-        s.insert("stop_reason".into(), json!(reason));
-        s.insert("wall_time_s".into(), json!(wall));
-        s.insert(
-            "particle_steps_per_s".into(),
-            json!(if wall > 0.0 {
+        let mut s = Summary {
+            particles: n,
+            steps,
+            dt_s: w.dt,
+            rayleigh_dt_s: w.rayleigh_dt,
+            end_time_s: w.time,
+            stop_reason: reason.to_string(),
+            wall_time_s: wall,
+            particle_steps_per_s: if wall > 0.0 {
                 n as f64 * (steps + settle_steps) as f64 / wall
             } else {
                 0.0
-            }),
-        );
-        s.insert("neighbour_rebuilds".into(), json!(w.neighbours.rebuilds));
-        s.insert("kinetic_energy_j".into(), json!(w.kinetic_energy()));
-        s.insert("mean_speed_m_s".into(), json!(w.mean_speed()));
-        s.insert("state_digest".into(), json!(w.state_digest()));
+            },
+            neighbour_rebuilds: w.neighbours.rebuilds,
+            kinetic_energy_j: w.kinetic_energy(),
+            mean_speed_m_s: w.mean_speed(),
+            state_digest: w.state_digest(),
+            ..Summary::default()
+        };
         if let Some(st) = &self.obs.settle {
-            s.insert("settle_time_s".into(), json!(st.time_s));
-            s.insert("settle_steps".into(), json!(st.steps));
-            s.insert("settle_mean_speed_m_s".into(), json!(st.mean_speed_m_s));
-            s.insert("settle_capped".into(), json!(st.capped));
-            s.insert("settle_reused".into(), json!(st.reused));
+            s.settle_time_s = Some(st.time_s);
+            s.settle_steps = Some(st.steps);
+            s.settle_mean_speed_m_s = Some(st.mean_speed_m_s);
+            s.settle_capped = Some(st.capped);
+            s.settle_reused = Some(st.reused);
         }
         let mut files: Vec<(String, String)> = vec![];
         if let Some(gas) = &w.gas {
             let g = &gas.grid;
-            s.insert("gas_cells".into(), json!(g.n[0] * g.n[1] * g.n[2]));
-            s.insert("gas_cell_size_m".into(), json!(g.h));
-            s.insert("gas_coupling_interval".into(), json!(gas.interval));
-            s.insert("gas_dt_s".into(), json!(gas.interval as f64 * w.dt));
-            s.insert("gas_steps".into(), json!(gas.stats.steps));
-            s.insert(
-                "gas_solver_iterations_mean".into(),
-                json!(gas.stats.iterations as f64 / gas.stats.steps.max(1) as f64),
-            );
-            s.insert(
-                "gas_solver_iterations_max".into(),
-                json!(gas.stats.max_iterations),
-            );
-            s.insert(
-                "gas_solver_max_residual".into(),
-                json!(gas.stats.max_residual),
-            );
-            s.insert(
-                "gas_solver_unconverged".into(),
-                json!(gas.stats.unconverged),
-            );
+            s.gas_cells = g.n[0] * g.n[1] * g.n[2];
+            s.gas_cell_size_m = Some(g.h);
+            s.gas_coupling_interval = Some(gas.interval);
+            s.gas_dt_s = Some(gas.interval as f64 * w.dt);
+            s.gas_steps = Some(gas.stats.steps);
+            s.gas_solver_iterations_mean =
+                Some(gas.stats.iterations as f64 / gas.stats.steps.max(1) as f64);
+            s.gas_solver_iterations_max = Some(gas.stats.max_iterations);
+            s.gas_solver_max_residual = Some(gas.stats.max_residual);
+            s.gas_solver_unconverged = Some(gas.stats.unconverged);
             if !self.obs.gas_profiles.is_empty() {
                 let mut t = String::from("time_s,y_m,p_minus_p0_pa,uy_m_s,void_fraction\n");
                 for r in &self.obs.gas_profiles {
@@ -1106,8 +1094,6 @@ impl<D: Dim + AnyDim> Driver<D> {
                 }
                 files.push(("gas_profiles.csv".into(), t));
             }
-        } else {
-            s.insert("gas_cells".into(), json!(0));
         }
         if let (Some(die_box), Some(initial)) = (&self.case.die, &self.obs.initial) {
             let mut views = vec![];
@@ -1137,11 +1123,8 @@ impl<D: Dim + AnyDim> Driver<D> {
                 concentration: self.obs.concentration.as_ref(),
                 config: &cfg,
             };
-            let (m, f) = summarise(&rec);
-            s.extend(m);
-            files.extend(f);
+            files.extend(summarise(&rec, &mut s));
         }
-        let summary = Value::Object(s);
 
         let mut table = String::from("stage timings (this session):\n");
         let t = self.stepper.timings;
@@ -1163,7 +1146,7 @@ impl<D: Dim + AnyDim> Driver<D> {
             now_rfc3339(),
             w.time,
             w.neighbours.rebuilds,
-            summary["particle_steps_per_s"].as_f64().unwrap_or(0.0)
+            s.particle_steps_per_s
         ))?;
 
         let final_ck = Checkpoint {
@@ -1182,20 +1165,12 @@ impl<D: Dim + AnyDim> Driver<D> {
             io(&p, write_atomic(&p, text.as_bytes()))?;
         }
         let sp = self.dir.join("summary.json");
-        io(
-            &sp,
-            write_atomic(
-                &sp,
-                serde_json::to_string_pretty(&summary)
-                    .expect("summary serialises")
-                    .as_bytes(),
-            ),
-        )?;
+        io(&sp, write_atomic(&sp, s.to_json().as_bytes()))?;
         self.manifest.end_time = Some(now_rfc3339());
         write_manifest(&self.dir, &self.manifest)?;
         crate::output::plot::write_plots(&self.dir)?;
         io(&self.dir, crate::output::report::write_report(&self.dir))?;
-        Ok(RunOutcome::Finished(summary))
+        Ok(RunOutcome::Finished(Box::new(s)))
     }
 }
 

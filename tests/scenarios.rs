@@ -3,6 +3,7 @@
 //! suction punch and the thin slice.
 
 use diefill::case::{Case, WallShape};
+use diefill::output::summary::Summary;
 use diefill::presets;
 use diefill::scenario::{Scenario, parse_any, parse_scenario};
 use diefill::simulation::{RunOptions, RunOutcome, run};
@@ -208,7 +209,7 @@ density = 1500.0
 max_time = 1.0
 "#;
 
-fn run_text(text: &str, dir: &Path) -> serde_json::Value {
+fn run_text(text: &str, dir: &Path) -> Summary {
     let loaded = parse_any(text, Path::new("small.toml")).unwrap();
     let opts = RunOptions {
         out: dir.to_path_buf(),
@@ -216,7 +217,7 @@ fn run_text(text: &str, dir: &Path) -> serde_json::Value {
         ..Default::default()
     };
     match run(&loaded.case, Path::new("small.toml"), &opts).unwrap() {
-        RunOutcome::Finished(s) => s,
+        RunOutcome::Finished(s) => *s,
         RunOutcome::Interrupted { .. } => panic!("interrupted"),
     }
 }
@@ -238,9 +239,9 @@ fn die_rows(dir: &Path) -> Vec<Vec<f64>> {
 fn stationary_fill_settles_completes_and_never_loses_mass() {
     let tmp = tempfile::tempdir().unwrap();
     let s = run_text(SMALL, &tmp.path().join("a"));
-    assert_eq!(s["settle_capped"], false);
-    assert!(s["settle_mean_speed_m_s"].as_f64().unwrap() <= 1e-6);
-    assert_eq!(s["stop_reason"], "die filling complete (stop rule)");
+    assert_eq!(s.settle_capped, Some(false));
+    assert!(s.settle_mean_speed_m_s.unwrap() <= 1e-6);
+    assert_eq!(s.stop_reason, "die filling complete (stop rule)");
     let m1 = 1500.0 * std::f64::consts::PI / 6.0 * 1e-9;
     let rows = die_rows(&tmp.path().join("a"));
     let mut peak: f64 = 0.0;
@@ -253,15 +254,12 @@ fn stationary_fill_settles_completes_and_never_loses_mass() {
         );
     }
     let capacity = 0.80 * 16e-6 / (std::f64::consts::PI * 0.25e-6);
-    let count = s["die_particles"].as_f64().unwrap();
+    let count = s.die_particles.unwrap() as f64;
     assert!(
         count >= 0.85 * capacity,
         "{count} particles in the die, capacity ≈ {capacity}"
     );
-    assert!(
-        s["fill_time_s"].as_f64().unwrap() > 0.0
-            && s["mean_mass_flow_kg_s"].as_f64().unwrap() > 0.0
-    );
+    assert!(s.fill_time_s.unwrap() > 0.0 && s.mean_mass_flow_kg_s.unwrap() > 0.0);
     // One settled bed, many filling runs: a second run reuses it.
     let beds = tmp.path().join("beds");
     let loaded = parse_any(SMALL, Path::new("small.toml")).unwrap();
@@ -275,14 +273,13 @@ fn stationary_fill_settles_completes_and_never_loses_mass() {
     }
     let log = fs::read_to_string(tmp.path().join("c").join("log.txt")).unwrap();
     assert!(log.contains("reusing the settled bed"), "{log}");
-    let sb: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(tmp.path().join("b/summary.json")).unwrap())
-            .unwrap();
-    let sc: serde_json::Value =
-        serde_json::from_str(&fs::read_to_string(tmp.path().join("c/summary.json")).unwrap())
-            .unwrap();
-    assert_eq!(sb["state_digest"], sc["state_digest"]);
-    assert_eq!(s["state_digest"], sc["state_digest"]);
+    let read = |d: &str| -> Summary {
+        serde_json::from_str(&fs::read_to_string(tmp.path().join(d).join("summary.json")).unwrap())
+            .unwrap()
+    };
+    let (sb, sc) = (read("b"), read("c"));
+    assert_eq!(sb.state_digest, sc.state_digest);
+    assert_eq!(s.state_digest, sc.state_digest);
 }
 
 /// The moving shoe carries the bed: while the shoe moves at v_s, the bed's
@@ -376,7 +373,7 @@ fn suction_punch_moves_and_stops_at_the_die_floor() {
     );
     let tmp = tempfile::tempdir().unwrap();
     let s = run_text(&text, &tmp.path().join("s"));
-    assert!(s["die_particles"].as_u64().unwrap() > 5, "{s}");
+    assert!(s.die_particles.unwrap() > 5, "{s:?}");
 }
 
 /// Thin slice: positions wrap into the slab and two spheres approaching
@@ -520,12 +517,12 @@ sample_interval = 1.0e-3
         }
     };
     let a = go(&text(None), "auto");
-    let n = a["gas_coupling_interval"].as_u64().unwrap();
+    let n = a.gas_coupling_interval.unwrap();
     assert!(n >= 2, "automatic interval {n}");
     let b = go(&text(Some(n / 2)), "half");
     let ma = die_rows(&tmp.path().join("auto")).last().unwrap()[1];
     let mb = die_rows(&tmp.path().join("half")).last().unwrap()[1];
-    let full = a["die_particles"].as_f64().unwrap();
+    let full = a.die_particles.unwrap() as f64;
     println!(
         "coupling interval {n}: die mass {ma:.4e} kg ({full} particles); {}: {mb:.4e} kg; difference {:.2} %",
         n / 2,
@@ -533,5 +530,5 @@ sample_interval = 1.0e-3
     );
     assert!(full >= 100.0, "too little in the die to compare: {full}");
     assert!((mb / ma - 1.0).abs() < 0.02, "{ma} vs {mb}");
-    assert_eq!(b["gas_coupling_interval"].as_u64().unwrap(), n / 2);
+    assert_eq!(b.gas_coupling_interval, Some(n / 2));
 }

@@ -1,8 +1,9 @@
 //! End-to-end tests of `diefill sweep` on a tiny stationary-shoe fill
 //! (about 15 discs of 1 mm), and of the aggregate's critical-velocity fit.
 
+use diefill::output::summary::Summary;
 use diefill::sweep::{self, aggregate, state};
-use serde_json::{Value, json};
+use serde_json::Value;
 use std::fs;
 use std::path::Path;
 use std::process::Command;
@@ -300,12 +301,15 @@ fn critical_velocity_is_fitted_per_group() {
         let d = state::run_dir(&out, &r.name);
         fs::create_dir_all(&d).unwrap();
         fs::write(d.join("case.toml"), r.case.to_toml()).unwrap();
-        let s = json!({
-            "shoe_speed_m_s": v, "fill_ratio": delta,
-            "mean_mass_flow_kg_s": 1e-5 * delta, "m_star": 0.5,
-            "wall_time_s": 1.0,
-        });
-        fs::write(d.join("summary.json"), s.to_string()).unwrap();
+        let s = Summary {
+            shoe_speed_m_s: Some(v),
+            fill_ratio: Some(delta),
+            mean_mass_flow_kg_s: Some(1e-5 * delta),
+            m_star: Some(0.5),
+            wall_time_s: 1.0,
+            ..Summary::default()
+        };
+        fs::write(d.join("summary.json"), s.to_json()).unwrap();
     }
     let agg = aggregate::write(&plan, &out).unwrap();
     assert_eq!(agg.fits.len(), 2);

@@ -22,6 +22,7 @@
 //! With exactly two points the line is exact and the errors cannot be
 //! estimated (None). R² is that of the log–log fit.
 
+use crate::output::summary::{Summary, defined};
 use serde_json::{Map, Value, json};
 
 /// Why no fit was made.
@@ -148,10 +149,10 @@ pub fn fit_below(runs: &[(f64, f64)], complete: f64) -> Result<CriticalVelocityF
 
 /// Fit over run summaries (summary.json objects): each run's
 /// `shoe_speed_m_s` and `fill_ratio`; runs lacking either are left out.
-pub fn fit_summaries(summaries: &[Value]) -> Result<CriticalVelocityFit, FitError> {
+pub fn fit_summaries(summaries: &[Summary]) -> Result<CriticalVelocityFit, FitError> {
     let runs: Vec<(f64, f64)> = summaries
         .iter()
-        .filter_map(|s| Some((s["shoe_speed_m_s"].as_f64()?, s["fill_ratio"].as_f64()?)))
+        .filter_map(|s| Some((defined(s.shoe_speed_m_s)?, defined(s.fill_ratio)?)))
         .collect();
     fit(&runs)
 }
@@ -296,11 +297,12 @@ mod tests {
     /// no fill ratio is left out.
     #[test]
     fn fit_from_summaries() {
-        let s = vec![
-            json!({"shoe_speed_m_s": 0.1, "fill_ratio": 0.5}),
-            json!({"shoe_speed_m_s": 0.2, "fill_ratio": 0.25}),
-            json!({"shoe_speed_m_s": 0.3}),
-        ];
+        let run = |v: f64, d: Option<f64>| Summary {
+            shoe_speed_m_s: Some(v),
+            fill_ratio: d,
+            ..Summary::default()
+        };
+        let s = vec![run(0.1, Some(0.5)), run(0.2, Some(0.25)), run(0.3, None)];
         let f = fit_summaries(&s).unwrap();
         assert_eq!(f.runs, 2);
         assert!((f.v_c - 0.05).abs() < 1e-12);

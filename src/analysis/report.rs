@@ -1,5 +1,6 @@
 //! The analysis of one run, for the run loop: [`summarise`] turns the
-//! record of a fill into summary.json keys (interface.md) and CSV files.
+//! record of a fill into the analysis keys of a [`Summary`] (summary.json)
+//! and CSV files.
 //!
 //! Independent of the `Dim` generic: the run loop converts its particles
 //! into [`ParticleView`]s ([`views_from`], reusing one buffer). It calls
@@ -45,8 +46,8 @@ use crate::case::Aabb;
 use crate::dem::dim::{Dim, Vector};
 use crate::dem::particles::Particles;
 use crate::output::csv::num;
+use crate::output::summary::{PerSpecies, Summary};
 use serde::{Deserialize, Serialize};
-use serde_json::{Map, Value, json};
 use std::fmt::Write;
 
 /// Fill `out` with views of the owned particles of `p` (z = 0 in 2-D).
@@ -312,9 +313,9 @@ pub struct FillRecord<'a> {
     pub config: &'a AnalysisConfig,
 }
 
-/// Summary keys and CSV files (name, text) of one run.
-pub fn summarise(r: &FillRecord) -> (Map<String, Value>, Vec<(String, String)>) {
-    let mut s = Map::new();
+/// Fill the analysis keys of `s` and return the CSV files (name, text)
+/// of one run.
+pub fn summarise(r: &FillRecord, s: &mut Summary) -> Vec<(String, String)> {
     let mut files = vec![];
     let two_d = r.dimension_2d;
     let n_sp = r.species.len().max(r.initial.species.len());
@@ -327,11 +328,11 @@ pub fn summarise(r: &FillRecord) -> (Map<String, Value>, Vec<(String, String)>) 
     let present: Vec<usize> = (0..r.initial.species.len())
         .filter(|&i| r.initial.species[i].count > 0)
         .collect();
-    let per_species = |f: &dyn Fn(&SpeciesStats) -> f64| -> Value {
-        Value::Object(
+    let per_species = |f: &dyn Fn(&SpeciesStats) -> f64| -> Option<PerSpecies<f64>> {
+        Some(
             present
                 .iter()
-                .map(|&i| (name(i), json!(f(&r.initial.species[i]))))
+                .map(|&i| (name(i), f(&r.initial.species[i])))
                 .collect(),
         )
     };
@@ -349,18 +350,13 @@ pub fn summarise(r: &FillRecord) -> (Map<String, Value>, Vec<(String, String)>) 
         count_by[k] += 1;
     }
     let die_mass: f64 = mass_by.iter().sum();
-    s.insert("die_mass_kg".into(), json!(die_mass));
-    s.insert(
-        "die_particles".into(),
-        json!(count_by.iter().sum::<usize>()),
-    );
-    let by = |x: &dyn Fn(usize) -> Value| -> Value {
-        Value::Object((0..mass_by.len()).map(|i| (name(i), x(i))).collect())
-    };
-    s.insert("die_mass_by_species_kg".into(), by(&|i| json!(mass_by[i])));
-    s.insert(
-        "die_particles_by_species".into(),
-        by(&|i| json!(count_by[i])),
+    s.die_mass_kg = Some(die_mass);
+    s.die_particles = Some(count_by.iter().sum::<usize>());
+    s.die_mass_by_species_kg = Some((0..mass_by.len()).map(|i| (name(i), mass_by[i])).collect());
+    s.die_particles_by_species = Some(
+        (0..count_by.len())
+            .map(|i| (name(i), count_by[i]))
+            .collect(),
     );
 
     // Fill measures.
@@ -370,26 +366,21 @@ pub fn summarise(r: &FillRecord) -> (Map<String, Value>, Vec<(String, String)>) 
         .map(|(t, m)| (*t, m.iter().sum()))
         .collect();
     let f = fill::measure(&totals, die_mass, &r.die, r.bed, r.gravity);
-    let mut opt = |k: &str, v: Option<f64>| {
-        if let Some(v) = v {
-            s.insert(k.into(), json!(v));
-        }
-    };
-    opt("fill_time_s", f.fill_time);
-    opt("mean_mass_flow_kg_s", f.mean_flow);
-    opt("m_full_kg", f.m_full);
-    opt("fill_ratio", f.fill_ratio);
-    opt("beverloo_scale_kg_s", f.phi);
-    opt("m_star", f.m_star);
-    opt("shoe_speed_m_s", r.shoe_velocity.map(f64::abs));
+    s.fill_time_s = f.fill_time;
+    s.mean_mass_flow_kg_s = f.mean_flow;
+    s.m_full_kg = f.m_full;
+    s.fill_ratio = f.fill_ratio;
+    s.beverloo_scale_kg_s = f.phi;
+    s.m_star = f.m_star;
+    s.shoe_speed_m_s = r.shoe_velocity.map(f64::abs);
     if f.fill_time.is_some() {
-        s.insert("fill_complete".into(), json!(f.complete));
+        s.fill_complete = Some(f.complete);
     }
     if let Some(b) = r.bed {
-        s.insert("bulk_density_kg_m3".into(), json!(b.bulk_density));
-        s.insert("void_fraction_bed".into(), json!(b.void_fraction));
-        s.insert("bed_thickness_m".into(), json!(b.thickness));
-        s.insert("mean_diameter_m".into(), json!(b.mean_diameter));
+        s.bulk_density_kg_m3 = Some(b.bulk_density);
+        s.void_fraction_bed = Some(b.void_fraction);
+        s.bed_thickness_m = Some(b.thickness);
+        s.mean_diameter_m = Some(b.mean_diameter);
     }
     if let Some(phi) = f.phi {
         let mut c = String::from("time_s,m_over_phi\n");
@@ -403,44 +394,29 @@ pub fn summarise(r: &FillRecord) -> (Map<String, Value>, Vec<(String, String)>) 
     let (rho_a, eta) = r.gas.unwrap_or((air_density(), AIR_VISCOSITY));
     let g = r.gravity;
     let b0 = r.die.max.x - r.die.min.x;
-    s.insert("indices_gas_density_kg_m3".into(), json!(rho_a));
-    s.insert("indices_gas_viscosity_pa_s".into(), json!(eta));
-    s.insert(
-        "dp_star".into(),
-        per_species(&|st| dp_star(st.mean_diameter(), b0)),
-    );
-    s.insert(
-        "archimedes".into(),
-        per_species(&|st| archimedes(rho_a, st.density(), g, st.mean_diameter(), eta)),
-    );
-    s.insert(
-        "density_ratio_phi".into(),
-        per_species(&|st| density_ratio(st.density(), rho_a)),
-    );
-    s.insert(
-        "air_sensitivity_xi".into(),
-        per_species(&|st| {
-            archimedes(rho_a, st.density(), g, st.mean_diameter(), eta)
-                * density_ratio(st.density(), rho_a)
-        }),
-    );
+    s.indices_gas_density_kg_m3 = Some(rho_a);
+    s.indices_gas_viscosity_pa_s = Some(eta);
+    s.dp_star = per_species(&|st| dp_star(st.mean_diameter(), b0));
+    s.archimedes = per_species(&|st| archimedes(rho_a, st.density(), g, st.mean_diameter(), eta));
+    s.density_ratio_phi = per_species(&|st| density_ratio(st.density(), rho_a));
+    s.air_sensitivity_xi = per_species(&|st| {
+        archimedes(rho_a, st.density(), g, st.mean_diameter(), eta)
+            * density_ratio(st.density(), rho_a)
+    });
     let zeta = |st: &SpeciesStats| index(st.mean_diameter(), st.density(), rho_a, eta, g);
-    s.insert("air_sensitivity_index".into(), per_species(&|st| zeta(st)));
+    s.air_sensitivity_index = per_species(&|st| zeta(st));
     if let Some(z) = present
         .iter()
         .map(|&i| zeta(&r.initial.species[i]))
         .filter(|z| z.is_finite())
         .reduce(f64::max)
     {
-        s.insert("regime".into(), json!(regime(z)));
+        s.regime = Some(regime(z).to_string());
     }
     if let Some(b) = r.bed {
         let e = eta_star(eta, b.bulk_density, g, b0);
-        s.insert("eta_star".into(), json!(e));
-        s.insert(
-            "beverloo_group".into(),
-            per_species(&|st| beverloo_group(e, dp_star(st.mean_diameter(), b0))),
-        );
+        s.eta_star = Some(e);
+        s.beverloo_group = per_species(&|st| beverloo_group(e, dp_star(st.mean_diameter(), b0)));
     }
 
     // The bed in the die, partitioned (mixtures only).
@@ -454,40 +430,33 @@ pub fn summarise(r: &FillRecord) -> (Map<String, Value>, Vec<(String, String)>) 
         None
     };
     if let Some(d) = &die_bed {
-        s.insert("die_layers".into(), json!(d.layers));
-        s.insert("die_bed_top_m".into(), json!(d.top));
+        s.die_layers = Some(d.layers);
+        s.die_bed_top_m = Some(d.top);
     }
 
-    // Density mixtures.
+    // Density mixtures. An undefined D_c is written as null (NaN).
+    let undefined = |x: Option<f64>| Some(x.unwrap_or(f64::NAN));
     if let (Some(l), Some(c_m)) = (r.initial.light, r.initial.light_concentration) {
-        s.insert("light_species".into(), json!(name(l as usize)));
-        s.insert("initial_light_concentration".into(), json!(c_m));
+        s.light_species = Some(name(l as usize));
+        s.initial_light_concentration = Some(c_m);
         if let Some(sh) = &r.initial.shoe {
-            s.insert("shoe_concentration_columns".into(), json!(sh.columns));
-            s.insert("shoe_concentration_layers".into(), json!(sh.layers));
-            s.insert("shoe_dc_horizontal".into(), json!(sh.dc_horizontal));
-            s.insert("shoe_dc_vertical".into(), json!(sh.dc_vertical));
+            s.shoe_concentration_columns = Some(sh.columns.clone());
+            s.shoe_concentration_layers = Some(sh.layers.clone());
+            s.shoe_dc_horizontal = undefined(sh.dc_horizontal);
+            s.shoe_dc_vertical = undefined(sh.dc_vertical);
         }
-        if let Some(x) = nflp(r.final_state, &r.die, two_d, l) {
-            s.insert("nflp".into(), json!(x));
-        }
+        s.nflp = nflp(r.final_state, &r.die, two_d, l);
         if let Some(d) = &die_bed {
             let mut c = CellVolumes::default();
             c.measure(&d.columns, r.final_state, l);
-            s.insert("concentration_columns".into(), json!(c.concentrations()));
-            s.insert(
-                "dc_horizontal".into(),
-                json!(concentration_deviation(&c, c_m)),
-            );
+            s.concentration_columns = Some(c.concentrations());
+            s.dc_horizontal = undefined(concentration_deviation(&c, c_m));
             c.measure(&d.layers_partition, r.final_state, l);
-            s.insert("concentration_layers".into(), json!(c.concentrations()));
-            s.insert(
-                "dc_vertical".into(),
-                json!(concentration_deviation(&c, c_m)),
-            );
+            s.concentration_layers = Some(c.concentrations());
+            s.dc_vertical = undefined(concentration_deviation(&c, c_m));
             if let Some(p) = &d.depth {
                 c.measure(p, r.final_state, l);
-                s.insert("concentration_depth".into(), json!(c.concentrations()));
+                s.concentration_depth = Some(c.concentrations());
             }
         }
         if let Some(cs) = r.concentration.filter(|c| !c.is_empty()) {
@@ -502,29 +471,25 @@ pub fn summarise(r: &FillRecord) -> (Map<String, Value>, Vec<(String, String)>) 
             .iter()
             .find(|&&i| i != fi as usize)
             .map(|&i| &r.initial.species[i]);
-        s.insert("fines_species".into(), json!(name(fi as usize)));
-        s.insert("fines_mass_fraction_bed".into(), json!(x_f));
+        s.fines_species = Some(name(fi as usize));
+        s.fines_mass_fraction_bed = Some(x_f);
         if let Some(c) = coarse {
-            let ratio = c.mean_diameter() / fine.mean_diameter();
-            s.insert("coarse_to_fine_diameter_ratio".into(), json!(ratio));
-            s.insert(
-                "limiting_fines_fraction".into(),
-                json!(limiting_fines_fraction(
-                    c.mean_diameter(),
-                    fine.mean_diameter()
-                )),
-            );
+            s.coarse_to_fine_diameter_ratio = Some(c.mean_diameter() / fine.mean_diameter());
+            s.limiting_fines_fraction = Some(limiting_fines_fraction(
+                c.mean_diameter(),
+                fine.mean_diameter(),
+            ));
         }
         if die_mass > 0.0 {
             let fm = mass_by.get(fi as usize).copied().unwrap_or(0.0);
-            s.insert("fines_fraction_die".into(), json!(fm / die_mass));
+            s.fines_fraction_die = Some(fm / die_mass);
         }
         if let Some(d) = &die_bed {
-            let cells = |p: &Partition| json!(cell_fines_fractions(p, r.final_state, fi, x_f));
-            s.insert("fines_fraction_columns".into(), cells(&d.columns));
-            s.insert("fines_fraction_layers".into(), cells(&d.layers_partition));
+            let cells = |p: &Partition| Some(cell_fines_fractions(p, r.final_state, fi, x_f));
+            s.fines_fraction_columns = cells(&d.columns);
+            s.fines_fraction_layers = cells(&d.layers_partition);
             if let Some(p) = &d.depth {
-                s.insert("fines_fraction_depth".into(), cells(p));
+                s.fines_fraction_depth = cells(p);
             }
         }
         let fill_samples = f
@@ -548,7 +513,7 @@ pub fn summarise(r: &FillRecord) -> (Map<String, Value>, Vec<(String, String)>) 
             files.push(("fines.csv".to_string(), c));
         }
     }
-    (s, files)
+    files
 }
 
 #[cfg(test)]
@@ -670,47 +635,41 @@ mod tests {
             concentration: Some(&cs),
             config: &cfg,
         };
-        let (s, files) = summarise(&rec);
-        let f = |k: &str| {
-            s[k].as_f64()
-                .unwrap_or_else(|| panic!("{k}: {:?}", s.get(k)))
+        let mut s = Summary::default();
+        let files = summarise(&rec, &mut s);
+        let f = |k: &str, x: Option<f64>| x.unwrap_or_else(|| panic!("{k} missing"));
+        let close = |a: &Option<Vec<f64>>, b: &[f64]| {
+            let a = a.as_ref().unwrap();
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
         };
-        let arr = |k: &str| -> Vec<f64> {
-            s[k].as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap())
-                .collect()
-        };
-        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
-        assert!((f("die_mass_kg") - m).abs() < 1e-15 * m);
-        assert_eq!(s["die_particles"], json!(16));
-        assert_eq!(s["die_particles_by_species"]["light"], json!(8));
-        assert_eq!(f("fill_time_s"), 2.0);
-        assert_eq!(s["fill_complete"], json!(true));
-        assert!((f("mean_mass_flow_kg_s") - m / 2.0).abs() < 1e-12 * m);
-        assert!((f("fill_ratio") - 1.0).abs() < 1e-12);
-        assert!(s.contains_key("m_star") && s.contains_key("eta_star"));
-        assert_eq!(f("shoe_speed_m_s"), 0.07);
-        assert_eq!(f("nflp"), 0.5);
-        assert!(close(&arr("concentration_columns"), &[1.0, 1.0, 0.0, 0.0]));
-        assert!(close(&arr("concentration_layers"), &[0.5; 4]));
-        assert!((f("dc_horizontal") - 1.0).abs() < 1e-12);
-        assert!(f("dc_vertical").abs() < 1e-12);
-        assert_eq!(s["die_layers"], json!(4));
+        assert!((f("die_mass_kg", s.die_mass_kg) - m).abs() < 1e-15 * m);
+        assert_eq!(s.die_particles, Some(16));
+        assert_eq!(s.die_particles_by_species.as_ref().unwrap()["light"], 8);
+        assert_eq!(s.fill_time_s, Some(2.0));
+        assert_eq!(s.fill_complete, Some(true));
+        assert!((f("mean_mass_flow_kg_s", s.mean_mass_flow_kg_s) - m / 2.0).abs() < 1e-12 * m);
+        assert!((f("fill_ratio", s.fill_ratio) - 1.0).abs() < 1e-12);
+        assert!(s.m_star.is_some() && s.eta_star.is_some());
+        assert_eq!(s.shoe_speed_m_s, Some(0.07));
+        assert_eq!(s.nflp, Some(0.5));
+        assert!(close(&s.concentration_columns, &[1.0, 1.0, 0.0, 0.0]));
+        assert!(close(&s.concentration_layers, &[0.5; 4]));
+        assert!((f("dc_horizontal", s.dc_horizontal) - 1.0).abs() < 1e-12);
+        assert!(f("dc_vertical", s.dc_vertical).abs() < 1e-12);
+        assert_eq!(s.die_layers, Some(4));
         assert!(close(
-            &arr("shoe_concentration_columns"),
+            &s.shoe_concentration_columns,
             &[1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0]
         ));
-        assert!((f("shoe_dc_horizontal") - 1.0).abs() < 1e-12);
-        assert!(f("shoe_dc_vertical").abs() < 1e-12);
+        assert!((f("shoe_dc_horizontal", s.shoe_dc_horizontal) - 1.0).abs() < 1e-12);
+        assert!(f("shoe_dc_vertical", s.shoe_dc_vertical).abs() < 1e-12);
         // ζ for air in a vacuum run, by species, and the regime of the
         // more sensitive (light) one.
         let z = index(1e-3, 400.0, air_density(), AIR_VISCOSITY, 9.81);
-        assert!((s["air_sensitivity_index"]["light"].as_f64().unwrap() - z).abs() < 1e-9);
-        assert_eq!(s["regime"], json!(regime(z)));
-        assert_eq!(f("indices_gas_viscosity_pa_s"), AIR_VISCOSITY);
-        assert!(!s.contains_key("fines_species"));
+        assert!((s.air_sensitivity_index.as_ref().unwrap()["light"] - z).abs() < 1e-9);
+        assert_eq!(s.regime.as_deref(), Some(regime(z)));
+        assert_eq!(s.indices_gas_viscosity_pa_s, Some(AIR_VISCOSITY));
+        assert!(s.fines_species.is_none());
         let names: Vec<&str> = files.iter().map(|x| x.0.as_str()).collect();
         assert_eq!(names, vec!["m_over_phi.csv", "concentration_die.csv"]);
         // concentration_die.csv: V/V_total = ½ then 1; columns 1,1,0,0 in
@@ -731,7 +690,7 @@ mod tests {
         let mp: Vec<&str> = files[0].1.lines().collect();
         assert_eq!(mp.len(), 6);
         let last: f64 = mp[5].split(',').nth(1).unwrap().parse().unwrap();
-        assert!((last - m / f("beverloo_scale_kg_s")).abs() < 1e-12 * last);
+        assert!((last - m / f("beverloo_scale_kg_s", s.beverloo_scale_kg_s)).abs() < 1e-12 * last);
     }
 
     /// Size mixture (species 0 coarse d = ½ mm, species 1 fines d = ¼ mm,
@@ -791,27 +750,32 @@ mod tests {
             concentration: None,
             config: &cfg,
         };
-        let (s, files) = summarise(&rec);
-        let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}"));
-        assert!((f("coarse_to_fine_diameter_ratio") - 2.0).abs() < 1e-12);
-        assert!((f("limiting_fines_fraction") - 4.0 / 6.0).abs() < 1e-12);
-        assert!((f("fines_fraction_die") - x_f).abs() < 1e-12);
-        assert_eq!(s["die_layers"], json!(3));
-        assert!((f("die_bed_top_m") - 2e-3).abs() < 1e-15);
-        let cols: Vec<f64> = s["fines_fraction_columns"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
+        let mut s = Summary::default();
+        let files = summarise(&rec, &mut s);
+        let f = |k: &str, x: Option<f64>| x.unwrap_or_else(|| panic!("{k}"));
+        assert!(
+            (f(
+                "coarse_to_fine_diameter_ratio",
+                s.coarse_to_fine_diameter_ratio
+            ) - 2.0)
+                .abs()
+                < 1e-12
+        );
+        assert!(
+            (f("limiting_fines_fraction", s.limiting_fines_fraction) - 4.0 / 6.0).abs() < 1e-12
+        );
+        assert!((f("fines_fraction_die", s.fines_fraction_die) - x_f).abs() < 1e-12);
+        assert_eq!(s.die_layers, Some(3));
+        assert!((f("die_bed_top_m", s.die_bed_top_m) - 2e-3).abs() < 1e-15);
+        let cols = s.fines_fraction_columns.as_ref().unwrap();
         assert_eq!(cols.len(), 4);
-        for c in &cols {
+        for c in cols {
             assert!((c - 1.0).abs() < 1e-12, "{cols:?}");
         }
-        assert_eq!(s["fines_fraction_layers"].as_array().unwrap().len(), 3);
-        assert!(!s.contains_key("nflp") && !s.contains_key("concentration_columns"));
-        assert!(!s.contains_key("fill_ratio") && !s.contains_key("m_star"));
-        assert_eq!(f("indices_gas_density_kg_m3"), 1.2);
+        assert_eq!(s.fines_fraction_layers.as_ref().unwrap().len(), 3);
+        assert!(s.nflp.is_none() && s.concentration_columns.is_none());
+        assert!(s.fill_ratio.is_none() && s.m_star.is_none());
+        assert_eq!(s.indices_gas_density_kg_m3, Some(1.2));
         let names: Vec<&str> = files.iter().map(|x| x.0.as_str()).collect();
         assert_eq!(names, vec!["fines.csv"]);
         // T̄ = 2 s is sample 2: stride ceil(2/20) = 1, three intervals;
@@ -850,19 +814,19 @@ mod tests {
             concentration: None,
             config: &cfg,
         };
-        let (s, files) = summarise(&rec);
+        let mut s = Summary::default();
+        let files = summarise(&rec, &mut s);
         assert!(files.is_empty());
-        for k in [
-            "nflp",
-            "dc_horizontal",
-            "fines_species",
-            "die_layers",
-            "light_species",
-        ] {
-            assert!(!s.contains_key(k), "{k}");
-        }
-        assert!(s["air_sensitivity_index"]["mcc"].is_number());
-        assert!(s["regime"].is_string());
-        assert_eq!(s["fill_complete"], json!(false));
+        assert!(s.nflp.is_none() && s.dc_horizontal.is_none());
+        assert!(s.fines_species.is_none() && s.light_species.is_none());
+        assert!(s.die_layers.is_none());
+        assert!(
+            s.air_sensitivity_index
+                .as_ref()
+                .unwrap()
+                .contains_key("mcc")
+        );
+        assert!(s.regime.is_some());
+        assert_eq!(s.fill_complete, Some(false));
     }
 }

@@ -587,43 +587,34 @@ fn bench(
 fn report(outcome: RunOutcome, dir: &Path) -> Result<i32, CliError> {
     match outcome {
         RunOutcome::Finished(s) => {
-            let g = |k: &str| s.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
+            let g = |x: Option<f64>| x.unwrap_or(f64::NAN);
             println!("finished: {}", dir.display());
             println!(
                 "  {} particles, {} steps of {:.4e} s, wall time {:.2} s, {:.3e} particle-steps/s",
-                s["particles"],
-                s["steps"],
-                g("dt_s"),
-                g("wall_time_s"),
-                g("particle_steps_per_s")
+                s.particles, s.steps, s.dt_s, s.wall_time_s, s.particle_steps_per_s
             );
             println!(
                 "  stopped: {} at t = {:.4e} s; mean speed at the end {:.3e} m/s",
-                s["stop_reason"].as_str().unwrap_or("?"),
-                g("end_time_s"),
-                g("mean_speed_m_s")
+                s.stop_reason, s.end_time_s, s.mean_speed_m_s
             );
-            if s.get("settle_time_s").is_some() {
+            if let Some(t) = s.settle_time_s {
                 println!(
-                    "  settled bed: {:.4e} s of settling, void fraction {:.3}, bulk density {:.1} kg/m³",
-                    g("settle_time_s"),
-                    g("void_fraction_bed"),
-                    g("bulk_density_kg_m3")
+                    "  settled bed: {t:.4e} s of settling, void fraction {:.3}, bulk density {:.1} kg/m³",
+                    g(s.void_fraction_bed),
+                    g(s.bulk_density_kg_m3)
                 );
             }
-            if s.get("die_mass_kg").is_some() {
+            if let (Some(m), Some(n)) = (s.die_mass_kg, s.die_particles) {
                 println!(
-                    "  die: {:.4e} kg in {} particles, fill ratio {:.3}",
-                    g("die_mass_kg"),
-                    s["die_particles"],
-                    g("fill_ratio")
+                    "  die: {m:.4e} kg in {n} particles, fill ratio {:.3}",
+                    g(s.fill_ratio)
                 );
                 println!(
                     "  fill time T̄ = {:.4e} s, mean mass flow M̄ = {:.4e} kg/s, M* = {:.3}, regime {}",
-                    g("fill_time_s"),
-                    g("mean_mass_flow_kg_s"),
-                    g("m_star"),
-                    s.get("regime").and_then(|r| r.as_str()).unwrap_or("?")
+                    g(s.fill_time_s),
+                    g(s.mean_mass_flow_kg_s),
+                    g(s.m_star),
+                    s.regime.as_deref().unwrap_or("?")
                 );
             }
             println!("  summary: {}", dir.join("summary.json").display());

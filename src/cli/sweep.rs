@@ -4,6 +4,7 @@
 //! and `diefill resume` of a sweep directory.
 
 use super::{CliError, install_interrupt_handler};
+use crate::output::summary::defined;
 use crate::presets;
 use crate::sweep::path::FieldPath;
 use crate::sweep::{self, SweepOutcome, local::LocalOptions};
@@ -233,19 +234,18 @@ fn print(o: &SweepOutcome, out: &Path, resume_jobs: Option<usize>) -> i32 {
         for (name, s) in &o.runs {
             match s {
                 Some(s) => {
-                    let g = |k: &str| {
-                        s.get(k)
-                            .and_then(|v| v.as_f64())
+                    let g = |x: Option<f64>| {
+                        defined(x)
                             .map(|x| format!("{x:.4e}"))
                             .unwrap_or_else(|| "–".into())
                     };
                     println!(
                         "  {name}: M̄ = {} kg/s, T̄ = {} s, M* = {}, δ = {}, regime {}",
-                        g("mean_mass_flow_kg_s"),
-                        g("fill_time_s"),
-                        g("m_star").trim_end_matches("e0"),
-                        g("fill_ratio"),
-                        s.get("regime").and_then(|r| r.as_str()).unwrap_or("–")
+                        g(s.mean_mass_flow_kg_s),
+                        g(s.fill_time_s),
+                        g(s.m_star).trim_end_matches("e0"),
+                        g(s.fill_ratio),
+                        s.regime.as_deref().unwrap_or("–")
                     );
                 }
                 None => println!("  {name}: no results yet"),
@@ -255,7 +255,7 @@ fn print(o: &SweepOutcome, out: &Path, resume_jobs: Option<usize>) -> i32 {
             o.runs
                 .iter()
                 .find(|(n, _)| n.contains(on))
-                .and_then(|(_, s)| s.as_ref()?.get("mean_mass_flow_kg_s")?.as_f64())
+                .and_then(|(_, s)| defined(s.as_ref()?.mean_mass_flow_kg_s))
         };
         if o.runs.len() == 2
             && let (Some(v), Some(a)) = (flow("air.enabled=false"), flow("air.enabled=true"))

@@ -18,6 +18,7 @@ pub mod plot;
 pub mod render;
 pub mod report;
 pub mod snapshot;
+pub mod summary;
 #[cfg(test)]
 pub(crate) mod testkit;
 pub mod vtk;

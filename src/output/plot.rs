@@ -25,7 +25,7 @@ use crate::output::render::{
     Canvas, RenderError, Rgb, categorical, io_at, nice_ticks, short_number, superscript,
     tick_labels,
 };
-use serde_json::Value;
+use crate::output::summary::{Summary, defined, first_defined};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -709,11 +709,6 @@ pub fn m_over_phi_chart(series: &[(String, Vec<(f64, f64)>)], slope: Option<(f64
     c
 }
 
-fn numbers(v: &Value) -> Option<Vec<f64>> {
-    v.as_array()
-        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
-}
-
 /// A profile over cells 1..n with a mean line.
 fn profile_chart(
     title: &str,
@@ -742,14 +737,17 @@ fn profile_chart(
     c
 }
 
-fn read_summary(dir: &Path) -> Result<Value, RenderError> {
+/// The run's summary.json; None when there is none (yet).
+fn read_summary(dir: &Path) -> Result<Option<Summary>, RenderError> {
     let p = dir.join("summary.json");
     match std::fs::read_to_string(&p) {
-        Ok(t) => serde_json::from_str(&t).map_err(|e| RenderError::Data {
-            path: p.clone(),
-            detail: format!("not valid JSON: {e}"),
-        }),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Value::Null),
+        Ok(t) => serde_json::from_str(&t)
+            .map(Some)
+            .map_err(|e| RenderError::Data {
+                path: p.clone(),
+                detail: format!("not a summary: {e}"),
+            }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(RenderError::Io { path: p, source: e }),
     }
 }
@@ -775,7 +773,7 @@ fn species_columns(t: &Table) -> Vec<(String, usize)> {
 /// have are left out.
 pub fn write_plots(dir: &Path) -> Result<Vec<PathBuf>, RenderError> {
     let out = dir.join("plots");
-    let summary = read_summary(dir)?;
+    let summary = read_summary(dir)?.unwrap_or_default();
     let mut written = vec![];
     let mut save = |c: Chart, name: &str| -> Result<(), RenderError> {
         // No finite point yet (e.g. nothing has entered the die in a short
@@ -803,9 +801,7 @@ pub fn write_plots(dir: &Path) -> Result<Vec<PathBuf>, RenderError> {
         && let (Some(ti), Some(mi)) = (t.column("time_s"), t.column("m_over_phi"))
         && !t.rows.is_empty()
     {
-        let slope = summary["m_star"]
-            .as_f64()
-            .zip(summary["fill_time_s"].as_f64());
+        let slope = defined(summary.m_star).zip(defined(summary.fill_time_s));
         save(
             m_over_phi_chart(&[("m/φ".into(), t.pairs(ti, mi))], slope),
             "m_over_phi",
@@ -813,25 +809,25 @@ pub fn write_plots(dir: &Path) -> Result<Vec<PathBuf>, RenderError> {
     }
 
     // Density mixtures: light concentration per die cell.
-    let c_m = summary["initial_light_concentration"].as_f64();
-    let light = summary["light_species"].as_str().unwrap_or("light");
-    for (key, shoe_key, name, x_label) in [
+    let c_m = defined(summary.initial_light_concentration);
+    let light = summary.light_species.as_deref().unwrap_or("light");
+    for (die, shoe, name, x_label) in [
         (
-            "concentration_columns",
-            "shoe_concentration_columns",
+            &summary.concentration_columns,
+            &summary.shoe_concentration_columns,
             "concentration_columns",
             "die column (1 = left)",
         ),
         (
-            "concentration_layers",
-            "shoe_concentration_layers",
+            &summary.concentration_layers,
+            &summary.shoe_concentration_layers,
             "concentration_layers",
             "die layer (1 = top)",
         ),
     ] {
-        if let Some(v) = numbers(&summary[key]) {
+        if let Some(v) = die.clone() {
             let mut profiles = vec![("die, end of fill", v)];
-            if let Some(s) = numbers(&summary[shoe_key]) {
+            if let Some(s) = shoe.clone() {
                 profiles.push(("shoe, t = 0", s));
             }
             let c = profile_chart(
@@ -846,19 +842,19 @@ pub fn write_plots(dir: &Path) -> Result<Vec<PathBuf>, RenderError> {
         }
     }
     // Size mixtures: fines fraction per die cell, normalised by x_f.
-    for (key, name, x_label) in [
+    for (cells, name, x_label) in [
         (
-            "fines_fraction_columns",
+            &summary.fines_fraction_columns,
             "fines_columns",
             "die column (1 = left)",
         ),
         (
-            "fines_fraction_layers",
+            &summary.fines_fraction_layers,
             "fines_layers",
             "die layer (1 = top)",
         ),
     ] {
-        if let Some(v) = numbers(&summary[key]) {
+        if let Some(v) = cells.clone() {
             let c = profile_chart(
                 "Fines mass fraction per die cell",
                 x_label,
@@ -928,13 +924,13 @@ pub fn write_plots(dir: &Path) -> Result<Vec<PathBuf>, RenderError> {
             Style::LineMarkers,
         ))
         .with(Series::new("die x^d", t.pairs(mi, di), Style::Line));
-        if let Some(x) = summary["fines_mass_fraction_bed"].as_f64() {
+        if let Some(x) = defined(summary.fines_mass_fraction_bed) {
             c.ref_lines.push(RefLine {
                 value: x,
                 label: "bed x_f".into(),
             });
         }
-        if let Some(x) = summary["limiting_fines_fraction"].as_f64() {
+        if let Some(x) = defined(summary.limiting_fines_fraction) {
             c.ref_lines.push(RefLine {
                 value: x,
                 label: "limiting x_f^L".into(),
@@ -982,26 +978,18 @@ pub fn write_comparison_plots(
 pub struct SweepRun {
     pub series: String,
     pub group_series: Option<String>,
-    pub summary: Value,
-}
-
-/// A number, or the first number of a per-species object.
-pub fn scalar_or_first(v: &Value) -> Option<f64> {
-    v.as_f64().or_else(|| {
-        v.as_object()
-            .and_then(|o| o.values().find_map(Value::as_f64))
-    })
+    pub summary: Summary,
 }
 
 /// Series of (x, y) from the runs, grouped by series name in first-seen order.
 fn grouped(
     runs: &[SweepRun],
-    x: impl Fn(&Value) -> Option<f64>,
-    y: &str,
+    x: impl Fn(&Summary) -> Option<f64>,
+    y: impl Fn(&Summary) -> Option<f64>,
 ) -> Vec<(String, Vec<(f64, f64)>)> {
     let mut out: Vec<(String, Vec<(f64, f64)>)> = vec![];
     for r in runs {
-        let (Some(xv), Some(yv)) = (x(&r.summary), r.summary[y].as_f64()) else {
+        let (Some(xv), Some(yv)) = (x(&r.summary), defined(y(&r.summary))) else {
             continue;
         };
         match out.iter_mut().find(|(s, _)| *s == r.series) {
@@ -1026,7 +1014,7 @@ pub fn write_sweep_plots(
     fits: &[(String, CriticalVelocityFit)],
 ) -> Result<Vec<PathBuf>, RenderError> {
     let mut written = vec![];
-    let speed = |s: &Value| Some(s["shoe_speed_m_s"].as_f64().unwrap_or(0.0));
+    let speed = |s: &Summary| Some(defined(s.shoe_speed_m_s).unwrap_or(0.0));
 
     let by_group: Vec<SweepRun> = runs
         .iter()
@@ -1037,8 +1025,8 @@ pub fn write_sweep_plots(
         .collect();
     let g = grouped(
         &by_group,
-        |s| scalar_or_first(&s["beverloo_group"]),
-        "m_star",
+        |s| first_defined(s.beverloo_group.as_ref()),
+        |s| s.m_star,
     );
     if !g.is_empty() {
         let mut c = Chart::new(
@@ -1062,7 +1050,7 @@ pub fn write_sweep_plots(
     if speeds.len() < 2 {
         return Ok(written);
     }
-    let g = grouped(runs, speed, "mean_mass_flow_kg_s");
+    let g = grouped(runs, speed, |s| s.mean_mass_flow_kg_s);
     if !g.is_empty() {
         let mut c = Chart::new(
             "Mean mass flow rate vs shoe speed",
@@ -1077,7 +1065,7 @@ pub fn write_sweep_plots(
         written.push(c.save(out, "mean_flow_vs_shoe_speed")?);
     }
 
-    let g = grouped(runs, speed, "fill_ratio");
+    let g = grouped(runs, speed, |s| s.fill_ratio);
     let g: Vec<_> = g
         .into_iter()
         .map(|(l, v)| {
@@ -1145,7 +1133,6 @@ mod tests {
     use super::*;
     use crate::output::render::ink;
     use crate::output::testkit::{distinct_colours, keep, rgb};
-    use serde_json::json;
 
     /// A chart has its size, axes with tick labels (ink left of and below
     /// the frame), and its series in its colour inside the frame.
@@ -1228,16 +1215,20 @@ mod tests {
             "time_s,volume_m3,v_over_v_total,c_die,c_column_1,c_column_2,c_layer_1,c_layer_2\n0,0,NaN,NaN,NaN,NaN,NaN,NaN\n1e-3,1e-9,0.5,0.5,0.4,0.6,NaN,0.5\n2e-3,2e-9,1,0.5,0.45,0.55,0.5,0.5\n",
         )
         .unwrap();
-        let s = json!({
-            "m_star": 1.2, "fill_time_s": 0.015,
-            "initial_light_concentration": 0.5, "light_species": "light",
-            "concentration_columns": [0.4, 0.5, 0.55, 0.6],
-            "concentration_layers": [0.5, 0.5, 0.45],
-            "shoe_concentration_columns": [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5],
-            "fines_fraction_columns": [0.9, 1.1, 1.0, null],
-            "fines_mass_fraction_bed": 0.1, "limiting_fines_fraction": 0.5
-        });
-        std::fs::write(dir.join("summary.json"), s.to_string()).unwrap();
+        let s = Summary {
+            m_star: Some(1.2),
+            fill_time_s: Some(0.015),
+            initial_light_concentration: Some(0.5),
+            light_species: Some("light".into()),
+            concentration_columns: Some(vec![0.4, 0.5, 0.55, 0.6]),
+            concentration_layers: Some(vec![0.5, 0.5, 0.45]),
+            shoe_concentration_columns: Some(vec![0.5; 8]),
+            fines_fraction_columns: Some(vec![0.9, 1.1, 1.0, f64::NAN]),
+            fines_mass_fraction_bed: Some(0.1),
+            limiting_fines_fraction: Some(0.5),
+            ..Summary::default()
+        };
+        std::fs::write(dir.join("summary.json"), s.to_json()).unwrap();
         let written = write_plots(dir).unwrap();
         let names: Vec<String> = written
             .iter()
@@ -1277,11 +1268,14 @@ mod tests {
                 runs.push(SweepRun {
                     series: series.into(),
                     group_series: None,
-                    summary: json!({
-                        "shoe_speed_m_s": v, "fill_ratio": delta,
-                        "mean_mass_flow_kg_s": 1e-4 * delta,
-                        "m_star": 1.0 + v, "beverloo_group": {"mcc": 0.5 + v}
-                    }),
+                    summary: Summary {
+                        shoe_speed_m_s: Some(v),
+                        fill_ratio: Some(delta),
+                        mean_mass_flow_kg_s: Some(1e-4 * delta),
+                        m_star: Some(1.0 + v),
+                        beverloo_group: Some([("mcc".to_string(), 0.5 + v)].into()),
+                        ..Summary::default()
+                    },
                 });
             }
         }

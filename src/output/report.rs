@@ -10,6 +10,7 @@
 //! are written; it reads whatever is there and leaves out what is not.
 
 use crate::output::atomic::write_atomic;
+use crate::output::summary::{Summary, defined};
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::io;
@@ -174,7 +175,9 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
             .and_then(|t| serde_json::from_str(&t).ok())
             .unwrap_or(Value::Null)
     };
-    let summary = read_json("summary.json");
+    let summary: Option<Summary> = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
     let manifest = read_json("manifest.json");
 
     let mut h = String::new();
@@ -234,10 +237,10 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
 
     // Summary.
     h.push_str("<h2 id=\"summary\">Summary</h2>\n");
-    match summary.as_object() {
-        Some(o) => {
+    match &summary {
+        Some(s) => {
             h.push_str("<table>\n<tr><th>key</th><th>value</th></tr>\n");
-            for (k, v) in o {
+            for (k, v) in &s.to_value() {
                 let text = html(&value_text(v)).replace('\n', "<br>");
                 let class = if v.is_number() { " class=\"num\"" } else { "" };
                 let _ = writeln!(
@@ -256,7 +259,7 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
     }
 
     if !frames.is_empty() {
-        let dt = summary["dt_s"].as_f64();
+        let dt = summary.as_ref().and_then(|s| defined(Some(s.dt_s)));
         let n = frames.len();
         let shown = SNAPSHOTS_SHOWN.min(n);
         let _ = writeln!(
@@ -374,7 +377,6 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::json;
 
     /// A run directory with a summary, frames, plots, a GIF and the case
     /// files: the page shows the table, links everything relatively,
@@ -397,9 +399,15 @@ mod tests {
         std::fs::write(dir.join("case.toml"), "dimension = \"2d\" # <b>&\n").unwrap();
         std::fs::write(dir.join("scenario.toml"), "scenario = \"A\"\n").unwrap();
         std::fs::write(dir.join("log.txt"), "started\n").unwrap();
-        let s = json!({"particles": 504, "dt_s": 1e-6, "die_mass_by_species_kg": {"mcc": 1.5e-6},
-                       "concentration_columns": [0.5, 0.25], "regime": "air-inert"});
-        std::fs::write(dir.join("summary.json"), s.to_string()).unwrap();
+        let s = Summary {
+            particles: 504,
+            dt_s: 1e-6,
+            die_mass_by_species_kg: Some([("mcc".to_string(), 1.5e-6)].into()),
+            concentration_columns: Some(vec![0.5, 0.25]),
+            regime: Some("air-inert".into()),
+            ..Summary::default()
+        };
+        std::fs::write(dir.join("summary.json"), s.to_json()).unwrap();
         write_report(dir).unwrap();
         let page = std::fs::read_to_string(dir.join("report.html")).unwrap();
         assert!(page.starts_with("<!DOCTYPE html>"));

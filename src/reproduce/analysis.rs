@@ -5,12 +5,11 @@
 
 use super::PlannedChapter;
 use crate::analysis::critical_velocity::{CriticalVelocityFit, fit};
-use crate::output::plot::scalar_or_first;
+use crate::output::summary::{Summary, defined};
 use crate::scenario::Scenario;
 use crate::sweep::SweepError;
 use crate::sweep::aggregate::collect;
 use crate::sweep::state::run_dir;
-use serde_json::{Map, Value};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -21,15 +20,10 @@ pub struct Row {
     pub run: String,
     pub dir: PathBuf,
     pub scenario: Scenario,
-    pub summary: Map<String, Value>,
+    pub summary: Summary,
 }
 
 impl Row {
-    /// A summary number; a per-species object gives its first species'.
-    pub fn num(&self, key: &str) -> Option<f64> {
-        self.summary.get(key).and_then(scalar_or_first)
-    }
-
     pub fn air(&self) -> bool {
         self.scenario.air.enabled
     }
@@ -84,7 +78,10 @@ pub struct Pair<'a> {
 impl Pair<'_> {
     /// M̄ in air over M̄ in vacuum.
     pub fn flow_ratio(&self) -> Option<f64> {
-        Some(self.air.num("mean_mass_flow_kg_s")? / self.vacuum.num("mean_mass_flow_kg_s")?)
+        Some(
+            defined(self.air.summary.mean_mass_flow_kg_s)?
+                / defined(self.vacuum.summary.mean_mass_flow_kg_s)?,
+        )
     }
 }
 

@@ -14,6 +14,7 @@ use crate::output::plot::{
 };
 use crate::output::render::short_number;
 use crate::output::report::{CSS, href, html};
+use crate::output::summary::{defined, first_defined};
 use crate::sweep::{SweepError, io};
 use serde_json::{Map, Value, json};
 use std::fmt::Write as _;
@@ -109,7 +110,9 @@ fn curve(row: &Row, file: &str, column: &str) -> Res<Vec<(f64, f64)>> {
 /// The powder of a one-species run, in words.
 fn powder(r: &Row) -> String {
     let p = &r.scenario.powder[0];
-    let d = r.num("mean_diameter_m").or(p.diameter).unwrap_or(0.0);
+    let d = defined(r.summary.mean_diameter_m)
+        .or(p.diameter)
+        .unwrap_or(0.0);
     format!(
         "{} µm, {} kg/m³, die {} mm",
         sn(d * 1e6),
@@ -135,9 +138,9 @@ fn ch3(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
     );
 
     let medium = |r: &Row| Some(r.medium().to_string());
-    let m_star = |r: &Row| r.num("m_star");
-    let xi = |r: &Row| r.num("air_sensitivity_xi");
-    let group = |r: &Row| r.num("beverloo_group");
+    let m_star = |r: &Row| defined(r.summary.m_star);
+    let xi = |r: &Row| first_defined(r.summary.air_sensitivity_xi.as_ref());
+    let group = |r: &Row| first_defined(r.summary.beverloo_group.as_ref());
     let pr = pairs(rows);
     let ratio = |x: &dyn Fn(&Row) -> Option<f64>| -> Vec<(f64, f64)> {
         pr.iter()
@@ -206,15 +209,17 @@ fn ch3(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
         t.push(vec![
             powder(q.vacuum),
             opt(xi(q.vacuum)),
-            opt(q.vacuum.num("air_sensitivity_index")),
+            opt(first_defined(
+                q.vacuum.summary.air_sensitivity_index.as_ref(),
+            )),
             opt(group(q.vacuum)),
             opt(m_star(q.vacuum)),
             opt(m_star(q.air)),
             opt(q.flow_ratio()),
             q.vacuum
                 .summary
-                .get("regime")
-                .and_then(Value::as_str)
+                .regime
+                .as_deref()
                 .unwrap_or("–")
                 .to_string(),
         ]);
@@ -336,7 +341,7 @@ fn speed_plots(
         rows,
         &label,
         |r| Some(r.shoe_speed()),
-        |r| r.num("fill_ratio"),
+        |r| defined(r.summary.fill_ratio),
     );
     let fits = analysis::critical_velocities(&groups);
     let runs: Vec<SweepRun> = rows
@@ -345,7 +350,7 @@ fn speed_plots(
             Some(SweepRun {
                 series: label(r)?,
                 group_series: None,
-                summary: Value::Object(r.summary.clone()),
+                summary: r.summary.clone(),
             })
         })
         .collect();
@@ -400,9 +405,9 @@ fn speed_plots(
             t.push(vec![
                 l,
                 sn(r.shoe_speed()),
-                opt(r.num("mean_mass_flow_kg_s")),
-                opt(r.num("fill_ratio")),
-                opt(r.num("fill_time_s")),
+                opt(defined(r.summary.mean_mass_flow_kg_s)),
+                opt(defined(r.summary.fill_ratio)),
+                opt(defined(r.summary.fill_time_s)),
             ]);
         }
     }
@@ -437,7 +442,7 @@ fn ch4(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
                 .fold(f64::INFINITY, f64::min);
             r.shoe_speed() == min
         })
-        .filter_map(|r| r.num("fill_ratio"))
+        .filter_map(|r| defined(r.summary.fill_ratio))
         .collect();
     if let Some((m, _)) = analysis::mean_std(&slow) {
         let lo = slow.iter().copied().fold(f64::INFINITY, f64::min);
@@ -490,7 +495,7 @@ fn ch6(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
     let flow = |label: &str, moving: bool| -> Option<f64> {
         rows.iter()
             .filter(|r| mode(r).as_deref() == Some(label) && (r.shoe_speed() > 0.0) == moving)
-            .filter_map(|r| r.num("mean_mass_flow_kg_s"))
+            .filter_map(|r| defined(r.summary.mean_mass_flow_kg_s))
             .next()
     };
     if let (Some(s), Some(g), Some(v)) = (
@@ -537,7 +542,7 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
         &col,
         |r| Some(r.medium().into()),
         Row::density_ratio,
-        |r| r.num("nflp"),
+        |r| defined(r.summary.nflp),
     ) {
         c.series.push(Series::new(&l, s, Style::LineMarkers));
     }
@@ -565,7 +570,12 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
         "NFLP",
         "nflp",
     );
-    for (l, s) in series(&lay, layout, |r| Some(r.shoe_speed()), |r| r.num("nflp")) {
+    for (l, s) in series(
+        &lay,
+        layout,
+        |r| Some(r.shoe_speed()),
+        |r| defined(r.summary.nflp),
+    ) {
         c.series.push(Series::new(&l, s, Style::LineMarkers));
     }
     p.figure(
@@ -580,7 +590,13 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
         .collect();
     let kind = |r: &Row| r.sweep.trim_start_matches("ch5-").to_string();
     let ratio_of = |r: &Row| r.density_ratio().map(|x| 1.0 / x);
-    for (key, what) in [("dc_horizontal", "horizontal"), ("dc_vertical", "vertical")] {
+    type Of = fn(&Row) -> Option<f64>;
+    let horizontal: Of = |r| defined(r.summary.dc_horizontal);
+    let vertical: Of = |r| defined(r.summary.dc_vertical);
+    for (key, what, dc_of) in [
+        ("dc_horizontal", "horizontal", horizontal),
+        ("dc_vertical", "vertical", vertical),
+    ] {
         let mut c = Chart::new(
             &format!("{what} D_c vs shoe speed"),
             "shoe speed v_s (m/s)",
@@ -592,7 +608,7 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
             &mix,
             |r| Some(format!("{}, ρ_h/ρ_l = {}", kind(r), sn(ratio_of(r)?))),
             |r| Some(r.shoe_speed()),
-            |r| r.num(key),
+            dc_of,
         ) {
             c.series.push(Series::new(&l, s, Style::LineMarkers));
         }
@@ -608,7 +624,7 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
             &mix,
             |r| Some(format!("{}, v_s = {} m/s", kind(r), sn(r.shoe_speed()))),
             ratio_of,
-            |r| r.num(key),
+            dc_of,
         ) {
             c.series.push(Series::new(&l, s, Style::LineMarkers));
         }
@@ -628,10 +644,10 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
                 sn(r.scenario.powder[1].density)
             ),
             sn(r.shoe_speed()),
-            opt(r.num("nflp")),
-            opt(r.num("dc_horizontal")),
-            opt(r.num("dc_vertical")),
-            opt(r.num("fill_ratio")),
+            opt(defined(r.summary.nflp)),
+            opt(defined(r.summary.dc_horizontal)),
+            opt(defined(r.summary.dc_vertical)),
+            opt(defined(r.summary.fill_ratio)),
         ]);
     }
     p.tables.push((
@@ -657,7 +673,7 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
     let nflp = |air: bool, ratio: f64| {
         col.iter()
             .find(|r| r.air() == air && r.density_ratio().is_some_and(|x| (x - ratio).abs() < 1e-3))
-            .and_then(|r| r.num("nflp"))
+            .and_then(|r| defined(r.summary.nflp))
     };
     let lightest = col
         .iter()
@@ -679,7 +695,7 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
     let equal = col
         .iter()
         .find(|r| r.air() && r.density_ratio().is_some_and(|x| x > 0.999))
-        .and_then(|r| r.num("nflp"));
+        .and_then(|r| defined(r.summary.nflp));
     if let (Some(e), Some(a)) = (equal, nflp(true, lightest)) {
         p.finding(
             "bi-column in air: NFLP at ρ_l/ρ_h = 1 and at the strongest contrast",
@@ -691,7 +707,7 @@ fn ch5(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
     let dc: Vec<(f64, f64)> = mix
         .iter()
         .filter(|r| r.sweep == "ch5-random")
-        .filter_map(|r| Some((ratio_of(r)?, r.num("dc_horizontal")?)))
+        .filter_map(|r| Some((ratio_of(r)?, defined(r.summary.dc_horizontal)?)))
         .collect();
     if dc.len() >= 2 {
         let lo = dc
@@ -733,12 +749,10 @@ fn ch7(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
         curves.push((label.clone(), curve(r, "m_over_phi.csv", "m_over_phi")?));
         t.push(vec![
             label,
-            r.num("particles")
-                .map(|x| format!("{x:.0}"))
-                .unwrap_or_default(),
-            opt(r.num("m_star")),
-            opt(r.num("fill_time_s")),
-            opt(r.num("mean_mass_flow_kg_s")),
+            r.summary.particles.to_string(),
+            opt(defined(r.summary.m_star)),
+            opt(defined(r.summary.fill_time_s)),
+            opt(defined(r.summary.mean_mass_flow_kg_s)),
         ]);
     }
     let mut c = m_over_phi_chart(&curves, None);
@@ -752,7 +766,7 @@ fn ch7(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
         let ms: Vec<(String, f64)> = mono
             .iter()
             .filter(|r| r.medium() == medium)
-            .filter_map(|r| Some((model(r).to_string(), r.num("m_star")?)))
+            .filter_map(|r| Some((model(r).to_string(), defined(r.summary.m_star)?)))
             .collect();
         if ms.len() >= 2 {
             let v: Vec<f64> = ms.iter().map(|m| m.1).collect();
@@ -813,11 +827,11 @@ fn ch8(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
     let mut x_f = None;
     let mut limit = None;
     for r in rows {
-        let Some(fines) = r.summary.get("fines_species").and_then(Value::as_str) else {
+        let Some(fines) = r.summary.fines_species.as_deref() else {
             continue;
         };
-        x_f = x_f.or(r.num("fines_mass_fraction_bed"));
-        limit = limit.or(r.num("limiting_fines_fraction"));
+        x_f = x_f.or(defined(r.summary.fines_mass_fraction_bed));
+        limit = limit.or(defined(r.summary.limiting_fines_fraction));
         let label = format!("v_s = {} m/s, {}", sn(r.shoe_speed()), r.medium());
         let h = analysis::fines_history(r, fines)?;
         xd.series.push(Series::new(
@@ -830,21 +844,17 @@ fn ch8(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
             h.iter().filter_map(|q| Some((q.0, q.2?))).collect(),
             Style::LineMarkers,
         ));
-        for (chart, key) in [
-            (&mut cols, "fines_fraction_columns"),
-            (&mut lays, "fines_fraction_layers"),
+        for (chart, cells) in [
+            (&mut cols, &r.summary.fines_fraction_columns),
+            (&mut lays, &r.summary.fines_fraction_layers),
         ] {
-            let v: Vec<(f64, f64)> = r
-                .summary
-                .get(key)
-                .and_then(Value::as_array)
-                .map(|a| {
-                    a.iter()
-                        .enumerate()
-                        .filter_map(|(i, x)| Some((i as f64 + 1.0, x.as_f64()?)))
-                        .collect()
-                })
-                .unwrap_or_default();
+            let v: Vec<(f64, f64)> = cells
+                .iter()
+                .flatten()
+                .enumerate()
+                .filter(|(_, x)| x.is_finite())
+                .map(|(i, &x)| (i as f64 + 1.0, x))
+                .collect();
             chart
                 .series
                 .push(Series::new(&label, v, Style::LineMarkers));
@@ -852,12 +862,12 @@ fn ch8(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
         let first = h.iter().find_map(|q| q.2);
         t.push(vec![
             label,
-            opt(r.num("fines_fraction_die")),
+            opt(defined(r.summary.fines_fraction_die)),
             opt(first),
-            opt(r.num("fill_ratio")),
-            opt(r.num("mean_mass_flow_kg_s")),
+            opt(defined(r.summary.fill_ratio)),
+            opt(defined(r.summary.mean_mass_flow_kg_s)),
         ]);
-        if let (Some(first), Some(xf)) = (first, r.num("fines_mass_fraction_bed")) {
+        if let (Some(first), Some(xf)) = (first, defined(r.summary.fines_mass_fraction_bed)) {
             p.measured.insert(
                 format!("first_sample_fines_over_xf[{}]", r.run),
                 json!(first / xf),
@@ -919,8 +929,8 @@ fn ch8(rows: &[Row], plots: &Path, p: &mut Page) -> Res<()> {
     let early: Vec<(f64, f64)> = moving
         .iter()
         .filter_map(|r| {
-            let h = analysis::fines_history(r, r.summary.get("fines_species")?.as_str()?).ok()?;
-            let xf = r.num("fines_mass_fraction_bed")?;
+            let h = analysis::fines_history(r, r.summary.fines_species.as_deref()?).ok()?;
+            let xf = defined(r.summary.fines_mass_fraction_bed)?;
             // Mean x_i^s over the first fifth of the die mass.
             let v: Vec<f64> = h
                 .iter()
@@ -1143,16 +1153,17 @@ mod tests {
         presets::find(name).unwrap()
     }
 
-    fn row(sweep: &str, s: Scenario, summary: Value) -> Row {
+    fn row(sweep: &str, s: Scenario, summary: Summary) -> Row {
         Row {
             sweep: sweep.into(),
             run: format!("{sweep}-{}", s.air.enabled),
             dir: PathBuf::from("/nonexistent"),
             scenario: s,
-            summary: summary.as_object().unwrap().clone(),
+            summary,
         }
     }
 
+    use crate::output::summary::Summary;
     use crate::scenario::Scenario;
 
     /// Powders whose air/vacuum flow ratio follows (ξ/ξ_c)^0.2 exactly
@@ -1173,13 +1184,14 @@ mod tests {
                 rows.push(row(
                     "ch3-regimes",
                     s,
-                    json!({
-                        "m_star": 0.6 * f,
-                        "mean_mass_flow_kg_s": 1e-4 * f,
-                        "air_sensitivity_xi": {"mcc": xi},
-                        "beverloo_group": {"mcc": xi.ln()},
-                        "regime": "air-sensitive",
-                    }),
+                    Summary {
+                        m_star: Some(0.6 * f),
+                        mean_mass_flow_kg_s: Some(1e-4 * f),
+                        air_sensitivity_xi: Some([("mcc".to_string(), xi)].into()),
+                        beverloo_group: Some([("mcc".to_string(), xi.ln())].into()),
+                        regime: Some("air-sensitive".into()),
+                        ..Summary::default()
+                    },
                 ));
             }
         }
@@ -1220,7 +1232,12 @@ mod tests {
                     rows.push(row(
                         &format!("ch4-case{case}"),
                         s,
-                        json!({"fill_ratio": delta, "mean_mass_flow_kg_s": 1e-5 * delta, "shoe_speed_m_s": v}),
+                        Summary {
+                            fill_ratio: Some(delta),
+                            mean_mass_flow_kg_s: Some(1e-5 * delta),
+                            shoe_speed_m_s: Some(v),
+                            ..Summary::default()
+                        },
                     ));
                 }
             }
@@ -1255,7 +1272,11 @@ mod tests {
             for (air, nflp) in [(false, 0.5), (true, air_nflp)] {
                 let mut s = preset("bi-column-2d-air");
                 s.air.enabled = air;
-                rows.push(row("ch5-bi-column", s, json!({"nflp": nflp})));
+                let summary = Summary {
+                    nflp: Some(nflp),
+                    ..Summary::default()
+                };
+                rows.push(row("ch5-bi-column", s, summary));
             }
             let dir = tempfile::tempdir().unwrap();
             let mut p = Page::default();

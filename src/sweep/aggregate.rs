@@ -24,13 +24,10 @@ use super::{SweepError, io};
 use crate::analysis::critical_velocity::{CriticalVelocityFit, fit_summaries};
 use crate::output::atomic::write_atomic;
 use crate::output::plot::{SweepRun, write_comparison_plots, write_sweep_plots};
+use crate::output::summary::Summary;
 use serde_json::{Map, Value, json};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// Summary keys that depend on the machine or on scheduling, not on the
-/// physics: written to timings.csv only.
-pub const MACHINE_KEYS: [&str; 3] = ["wall_time_s", "particle_steps_per_s", "settle_reused"];
 
 /// The shoe-speed parameter that triggers the critical-velocity fit.
 pub const SHOE_SPEED: &str = "shoe.velocity";
@@ -42,9 +39,9 @@ pub const DIE_MASS_CHART_RUNS: usize = 16;
 #[derive(Debug, Clone)]
 pub struct RunResult<'a> {
     pub run: &'a PlannedRun,
-    /// summary.json without the machine keys (None: not finished).
-    pub summary: Option<Map<String, Value>>,
-    pub timings: Map<String, Value>,
+    /// summary.json (None: not finished). Its machine keys
+    /// ([`crate::output::summary::MACHINE_KEYS`]) go to timings.csv only.
+    pub summary: Option<Summary>,
 }
 
 /// A critical-velocity fit of one group.
@@ -68,25 +65,15 @@ pub fn collect<'a>(sweep: &'a Sweep, out: &Path) -> Result<Vec<RunResult<'a>>, S
     let mut v = vec![];
     for r in &sweep.runs {
         let p = run_dir(out, &r.name).join("summary.json");
-        let (summary, timings) = if p.exists() {
+        let summary = if p.exists() {
             let text = io(&p, std::fs::read_to_string(&p))?;
-            let mut s: Map<String, Value> = serde_json::from_str(&text)
+            let s: Summary = serde_json::from_str(&text)
                 .map_err(|e| SweepError::Failed(format!("{}: not a summary: {e}", p.display())))?;
-            let mut t = Map::new();
-            for k in MACHINE_KEYS {
-                if let Some(x) = s.remove(k) {
-                    t.insert(k.to_string(), x);
-                }
-            }
-            (Some(s), t)
+            Some(s)
         } else {
-            (None, Map::new())
+            None
         };
-        v.push(RunResult {
-            run: r,
-            summary,
-            timings,
-        });
+        v.push(RunResult { run: r, summary });
     }
     Ok(v)
 }
@@ -109,9 +96,10 @@ fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, Value)>) {
     }
 }
 
-fn flat(summary: &Map<String, Value>) -> Vec<(String, Value)> {
+/// The flattened keys of a summary, without the machine keys.
+fn flat(summary: &Summary) -> Vec<(String, Value)> {
     let mut v = vec![];
-    flatten("", &Value::Object(summary.clone()), &mut v);
+    flatten("", &Value::Object(summary.physics_value()), &mut v);
     v
 }
 
@@ -347,7 +335,7 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
                 "status": status(r),
                 "parameters": parameters_json(sweep, r.run),
                 "case_hash": r.run.case_hash,
-                "summary": r.summary.clone().map(Value::Object).unwrap_or(Value::Null),
+                "summary": r.summary.as_ref().map(|s| Value::Object(s.physics_value())).unwrap_or(Value::Null),
             })
         })
         .collect();
@@ -387,15 +375,15 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
     // timings.csv
     let mut t = String::from("run,wall_time_s,particle_steps_per_s,settle_reused\n");
     for r in &results {
-        let g = |k: &str| r.timings.get(k).map(csv_field).unwrap_or_default();
-        let _ = writeln!(
-            t,
-            "{},{},{},{}",
-            csv_text(&r.run.name),
-            g("wall_time_s"),
-            g("particle_steps_per_s"),
-            g("settle_reused")
-        );
+        let (wall, rate, reused) = match &r.summary {
+            Some(s) => (
+                csv_field(&json!(s.wall_time_s)),
+                csv_field(&json!(s.particle_steps_per_s)),
+                s.settle_reused.map(|b| b.to_string()).unwrap_or_default(),
+            ),
+            None => Default::default(),
+        };
+        let _ = writeln!(t, "{},{wall},{rate},{reused}", csv_text(&r.run.name));
     }
     put("timings.csv", &t, &mut files)?;
 
@@ -411,7 +399,7 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
                 group_series: Some(label(sweep, r.run, |p| {
                     p == SHOE_SPEED || p.starts_with("powder")
                 })),
-                summary: Value::Object(s.clone()),
+                summary: s.clone(),
             })
         })
         .collect();
@@ -457,12 +445,20 @@ fn plot_value(sweep: &Sweep, r: &RunResult, key: &str) -> Option<f64> {
             _ => None,
         };
     }
-    let s = r.summary.as_ref()?;
+    let s = r.summary.as_ref()?.physics_value();
     let mut here = s.get(key.split('.').next()?)?;
     for part in key.split('.').skip(1) {
         here = here.get(part)?;
     }
-    crate::output::plot::scalar_or_first(here)
+    scalar_or_first(here)
+}
+
+/// A number, or the first number of a per-species object.
+fn scalar_or_first(v: &Value) -> Option<f64> {
+    v.as_f64().or_else(|| {
+        v.as_object()
+            .and_then(|o| o.values().find_map(Value::as_f64))
+    })
 }
 
 /// A `[[plots]]` chart: y against x, one series per combination of the
@@ -553,9 +549,9 @@ pub fn fit_groups(sweep: &Sweep, results: &[RunResult]) -> Vec<GroupFit> {
         .into_iter()
         .map(|(_, members)| {
             let first = results[members[0]].run;
-            let summaries: Vec<Value> = members
+            let summaries: Vec<Summary> = members
                 .iter()
-                .filter_map(|&i| results[i].summary.clone().map(Value::Object))
+                .filter_map(|&i| results[i].summary.clone())
                 .collect();
             let mut parameters = parameters_json(sweep, first);
             parameters.remove(SHOE_SPEED);
@@ -596,12 +592,14 @@ mod tests {
 
     #[test]
     fn summaries_flatten_objects_and_drop_lists() {
-        let s: Map<String, Value> = serde_json::from_value(json!({
-            "m_star": 0.5,
-            "air_sensitivity_index": {"mcc": 0.1, "steel": 0.2},
-            "concentration_columns": [1.0, 2.0],
-        }))
-        .unwrap();
+        let s = Summary {
+            m_star: Some(0.5),
+            air_sensitivity_index: Some(
+                [("mcc".to_string(), 0.1), ("steel".to_string(), 0.2)].into(),
+            ),
+            concentration_columns: Some(vec![1.0, 2.0]),
+            ..Summary::default()
+        };
         let f = flat(&s);
         let keys: Vec<&str> = f.iter().map(|(k, _)| k.as_str()).collect();
         assert_eq!(
@@ -609,7 +607,18 @@ mod tests {
             [
                 "air_sensitivity_index.mcc",
                 "air_sensitivity_index.steel",
-                "m_star"
+                "dt_s",
+                "end_time_s",
+                "gas_cells",
+                "kinetic_energy_j",
+                "m_star",
+                "mean_speed_m_s",
+                "neighbour_rebuilds",
+                "particles",
+                "rayleigh_dt_s",
+                "state_digest",
+                "steps",
+                "stop_reason",
             ]
         );
     }

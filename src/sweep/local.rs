@@ -13,6 +13,7 @@
 use super::SweepError;
 use super::plan::{PlannedRun, Sweep};
 use super::state::{RunState, beds_dir, run_dir};
+use crate::output::summary::{Summary, defined};
 use crate::simulation::{self, INTERRUPTED, RunOptions, RunOutcome};
 use std::collections::HashSet;
 use std::fs::OpenOptions;
@@ -50,7 +51,7 @@ pub fn threads_per_job(jobs: usize, threads: Option<usize>) -> usize {
 /// How one run ended.
 #[derive(Debug)]
 pub enum Ended {
-    Finished(serde_json::Value),
+    Finished(Box<Summary>),
     Interrupted,
     Failed(String),
 }
@@ -223,18 +224,17 @@ pub fn execute_logged(
 pub fn ended_line(run: &PlannedRun, ended: &Ended, seconds: f64) -> String {
     match ended {
         Ended::Finished(s) => {
-            let g = |k: &str| {
-                s.get(k)
-                    .and_then(|v| v.as_f64())
+            let g = |x: Option<f64>| {
+                defined(x)
                     .map(|x| format!("{x:.4e}"))
                     .unwrap_or_else(|| "–".into())
             };
             format!(
                 "finished {} in {seconds:.1} s: M̄ = {} kg/s, M* = {}, δ = {}",
                 run.name,
-                g("mean_mass_flow_kg_s"),
-                g("m_star"),
-                g("fill_ratio")
+                g(s.mean_mass_flow_kg_s),
+                g(s.m_star),
+                g(s.fill_ratio)
             )
         }
         Ended::Interrupted => format!(

@@ -92,7 +92,7 @@ pub struct SweepOutcome {
     /// Critical-velocity fits (label, v_c, α) that succeeded.
     pub fits: Vec<(String, f64, f64)>,
     /// Every run's name and summary (None: no results yet).
-    pub runs: Vec<(String, Option<serde_json::Map<String, serde_json::Value>>)>,
+    pub runs: Vec<(String, Option<crate::output::summary::Summary>)>,
 }
 
 /// Check the directory, run what is pending on this machine and write the

@@ -7,6 +7,7 @@ use super::aggregate::{Aggregate, RunResult};
 use super::plan::Sweep;
 use super::state::run_dir;
 use crate::output::report::{CSS, href, html, number, value_text};
+use crate::output::summary::Summary;
 use serde_json::Value;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -14,20 +15,24 @@ use std::path::Path;
 /// Largest sweep whose runs' animations are shown on its page.
 pub const ANIMATED_RUNS: usize = 4;
 
-/// Result keys shown per run, with their headings.
-const COLUMNS: [(&str, &str); 6] = [
-    ("mean_mass_flow_kg_s", "M̄ (kg/s)"),
-    ("fill_time_s", "T̄ (s)"),
-    ("m_star", "M*"),
-    ("fill_ratio", "δ"),
-    ("die_mass_kg", "die mass (kg)"),
-    ("regime", "regime"),
+/// The value of a summary key shown in a column.
+type Column = fn(&Summary) -> Option<Value>;
+
+/// Results shown per run (the value, the heading); the first five are
+/// numbers.
+const COLUMNS: [(Column, &str); 6] = [
+    (|s| s.mean_mass_flow_kg_s.map(Value::from), "M̄ (kg/s)"),
+    (|s| s.fill_time_s.map(Value::from), "T̄ (s)"),
+    (|s| s.m_star.map(Value::from), "M*"),
+    (|s| s.fill_ratio.map(Value::from), "δ"),
+    (|s| s.die_mass_kg.map(Value::from), "die mass (kg)"),
+    (|s| s.regime.clone().map(Value::from), "regime"),
 ];
 
-fn cell(v: Option<&Value>) -> String {
+fn cell(v: Option<Value>) -> String {
     match v {
-        Some(v) if v.is_number() => format!("<td class=\"num\">{}</td>", html(&value_text(v))),
-        Some(v) => format!("<td>{}</td>", html(&value_text(v))),
+        Some(v) if v.is_number() => format!("<td class=\"num\">{}</td>", html(&value_text(&v))),
+        Some(v) => format!("<td>{}</td>", html(&value_text(&v))),
         None => "<td>–</td>".into(),
     }
 }
@@ -62,8 +67,8 @@ fn run_row(sweep: &Sweep, out: &Path, r: &RunResult) -> String {
     }
     match &r.summary {
         Some(s) => {
-            for (k, _) in COLUMNS {
-                row.push_str(&cell(s.get(k)));
+            for (value, _) in COLUMNS {
+                row.push_str(&cell(value(s)));
             }
         }
         None => {
@@ -188,8 +193,8 @@ pub fn html_page(sweep: &Sweep, out: &Path, agg: &Aggregate) -> String {
                 done.len(),
                 members.len()
             );
-            for (k, _) in COLUMNS.iter().take(5) {
-                let xs: Vec<f64> = done.iter().filter_map(|s| s.get(*k)?.as_f64()).collect();
+            for (value, _) in COLUMNS.iter().take(5) {
+                let xs: Vec<f64> = done.iter().filter_map(|s| value(s)?.as_f64()).collect();
                 let (m, s) = super::aggregate::mean_std(&xs);
                 let text = match (m, s) {
                     (Some(m), Some(s)) => format!("{} ± {}", number(m), number(s)),
