@@ -114,13 +114,6 @@ pub struct GasPhase {
     pub scratch: solver::Scratch,
 }
 
-/// Why the gas phase cannot be set up.
-#[derive(Debug, thiserror::Error)]
-pub enum GasSetupError {
-    #[error("{field}: {message}")]
-    Invalid { field: String, message: String },
-}
-
 impl GasPhase {
     /// The gas of a validated case for particles of mean diameter
     /// `mean_d` (the 2-D monolayer thickness) and DEM step `dt`.
