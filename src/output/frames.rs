@@ -27,7 +27,7 @@ use crate::output::atomic::write_atomic;
 use crate::output::field::GasFrame;
 use crate::output::render::{Canvas, RenderError, Rgb, io_at};
 use crate::output::snapshot::{
-    Layout, ParticleScalar, Scene, SizeClasses, SnapshotOptions, default_bounds, render_into,
+    FrameLayout, ParticleScalar, Scene, SizeClasses, SnapshotOptions, default_bounds, render_into,
 };
 use crate::output::vtk::{Encoding, Pvd, VtkWriter, frame_file};
 use std::io;
@@ -107,7 +107,7 @@ pub struct FrameWriter {
     opts: FrameOptions,
     scene: Scene,
     classes: Option<SizeClasses>,
-    layout: Option<Layout>,
+    layout: Option<FrameLayout>,
     canvas: Option<Canvas>,
     vtk: VtkWriter,
     pvd_particles: Pvd,
@@ -203,7 +203,7 @@ impl FrameWriter {
             Some(l) => l,
             None => {
                 let b = so.bounds.unwrap_or_else(|| default_bounds(w));
-                let l = Layout::new(b, so.width)?;
+                let l = FrameLayout::new(b, so.width)?;
                 self.layout = Some(l);
                 l
             }

@@ -528,9 +528,10 @@ pub fn default_bounds<D: Dim>(w: &World<D>) -> Bounds {
     b.padded(0.03)
 }
 
-/// Where things go on a snapshot image.
+/// Where things go on a snapshot frame: the image size, the camera of the
+/// view, the header strip and the legend panel.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Layout {
+pub struct FrameLayout {
     pub width: u32,
     pub height: u32,
     pub camera: Camera,
@@ -545,8 +546,8 @@ pub const HEADER_PX: f32 = 40.0;
 /// Width of the legend panel.
 pub const PANEL_PX: f32 = 150.0;
 
-impl Layout {
-    pub fn new(bounds: Bounds, width: u32) -> Result<Layout, RenderError> {
+impl FrameLayout {
+    pub fn new(bounds: Bounds, width: u32) -> Result<FrameLayout, RenderError> {
         if !bounds.is_valid() {
             return Err(RenderError::Empty(
                 "the view has no extent (no walls and no particles)".into(),
@@ -561,7 +562,7 @@ impl Layout {
         let view_h = ((view_w as f64 * bounds.height() / bounds.width()) as f32).min(max_h);
         let camera = Camera::fit(bounds, margin, HEADER_PX, view_w, view_h);
         let height = (HEADER_PX + view_h + margin).max(280.0).ceil() as u32;
-        Ok(Layout {
+        Ok(FrameLayout {
             width,
             height,
             camera,
@@ -604,7 +605,7 @@ pub fn bond_width(force: f64, f_max: f64, max_w: f32) -> f32 {
 pub fn render_into(
     cv: &mut Canvas,
     scene: &Scene,
-    layout: &Layout,
+    layout: &FrameLayout,
     opts: &SnapshotOptions,
     gas: Option<&GasFrame>,
 ) -> Result<(), RenderError> {
@@ -882,7 +883,7 @@ fn layer(g: &GasFrame, view: View) -> usize {
 /// Draw `scene` on a new canvas of the layout's size.
 pub fn render(
     scene: &Scene,
-    layout: &Layout,
+    layout: &FrameLayout,
     opts: &SnapshotOptions,
     gas: Option<&GasFrame>,
 ) -> Result<Canvas, RenderError> {
@@ -919,11 +920,11 @@ mod tests {
         species: &[String],
         o: &SnapshotOptions,
         b: Bounds,
-    ) -> (Canvas, Layout, Scene) {
+    ) -> (Canvas, FrameLayout, Scene) {
         let mut s = Scene::default();
         let classes = SizeClasses::new(&w.particles.radius);
         s.extract(w, species, &classes, o, None).unwrap();
-        let l = Layout::new(b, o.width).unwrap();
+        let l = FrameLayout::new(b, o.width).unwrap();
         let cv = render(&s, &l, o, None).unwrap();
         keep(&cv, &format!("{:?}-{}", o.colour_by, s.discs.len()));
         (cv, l, s)
@@ -1027,7 +1028,7 @@ mod tests {
         }
         let mut o = opts(ColourBy::Species);
         o.force_network = true;
-        let l = Layout::new(bounds(10.0 * MM, 10.0 * MM), 800).unwrap();
+        let l = FrameLayout::new(bounds(10.0 * MM, 10.0 * MM), 800).unwrap();
         let cv = render(&s, &l, &o, None).unwrap();
         let (x, _) = l.camera.px(5.0 * MM, 0.0);
         let darkness = |yc: f64| -> f64 {
@@ -1149,7 +1150,7 @@ mod tests {
         let (mut w, sp) = world2(&[p2(5.0 * MM, 0.5 * MM, 0.2 * MM, "a")], &walls);
         let o = opts(ColourBy::Species);
         let b = bounds(10.0 * MM, 10.0 * MM);
-        let dark = |cv: &Canvas, l: &Layout, y: f64| {
+        let dark = |cv: &Canvas, l: &FrameLayout, y: f64| {
             let (x, yp) = l.camera.px(5.0 * MM, y * MM);
             rgb(&cv.pixmap, x, yp).0 < 100
         };
@@ -1270,11 +1271,11 @@ mod tests {
         assert!(s.extract(&w, &sp, &c, &o, None).is_err());
         // An empty view is an error too.
         let empty = Scene::default();
-        let l = Layout::new(bounds(1.0, 1.0), 400).unwrap();
+        let l = FrameLayout::new(bounds(1.0, 1.0), 400).unwrap();
         assert!(matches!(
             render(&empty, &l, &o, None),
             Err(RenderError::Empty(_))
         ));
-        assert!(Layout::new(Bounds::EMPTY, 400).is_err());
+        assert!(FrameLayout::new(Bounds::EMPTY, 400).is_err());
     }
 }
