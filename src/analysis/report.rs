@@ -32,7 +32,7 @@ use super::bed::BedMeasures;
 use super::dimensionless::{
     AIR_VISCOSITY, archimedes, beverloo_group, density_ratio, dp_star, eta_star, m_over_phi,
 };
-use super::fill;
+use super::fill::{self, FillMeasures};
 use super::fines::{
     cell_fines_fractions, default_stride, fines_fraction, fines_series, fines_species,
     limiting_fines_fraction,
@@ -317,30 +317,76 @@ pub struct FillRecord<'a> {
 /// of one run.
 pub fn summarise(r: &FillRecord, s: &mut Summary) -> Vec<(String, String)> {
     let mut files = vec![];
-    let two_d = r.dimension_2d;
-    let n_sp = r.species.len().max(r.initial.species.len());
-    let name = |i: usize| {
-        r.species
+    let present = r.present();
+    let mass_by = die_contents(r, s);
+    let die_mass: f64 = mass_by.iter().sum();
+    let f = fill_measures(r, s, die_mass, &mut files);
+    dimensionless_groups(r, s, &present);
+    let die_bed = partitioned_die_bed(r, s, f.fill_ratio);
+    if let (Some(l), Some(c_m)) = (r.initial.light, r.initial.light_concentration) {
+        density_mixture(r, s, l, c_m, die_bed.as_ref(), &mut files);
+    }
+    if let (Some(fi), Some(x_f)) = (r.initial.fines, r.initial.fines_fraction) {
+        let die = DieTotals {
+            mass_by: &mass_by,
+            mass: die_mass,
+            fill_time: f.fill_time,
+        };
+        size_mixture(
+            r,
+            s,
+            (fi, x_f),
+            &present,
+            &die,
+            die_bed.as_ref(),
+            &mut files,
+        );
+    }
+    files
+}
+
+impl FillRecord<'_> {
+    /// The name of species `i` (the case's).
+    fn name(&self, i: usize) -> String {
+        self.species
             .get(i)
             .cloned()
             .unwrap_or_else(|| format!("species_{i}"))
-    };
-    let present: Vec<usize> = (0..r.initial.species.len())
-        .filter(|&i| r.initial.species[i].count > 0)
-        .collect();
-    let per_species = |f: &dyn Fn(&SpeciesStats) -> f64| -> Option<PerSpecies<f64>> {
+    }
+
+    /// The species present in the initial bed.
+    fn present(&self) -> Vec<usize> {
+        (0..self.initial.species.len())
+            .filter(|&i| self.initial.species[i].count > 0)
+            .collect()
+    }
+
+    /// `f` of every species present in the initial bed, by name.
+    fn per_species(
+        &self,
+        present: &[usize],
+        f: &dyn Fn(&SpeciesStats) -> f64,
+    ) -> Option<PerSpecies<f64>> {
         Some(
             present
                 .iter()
-                .map(|&i| (name(i), f(&r.initial.species[i])))
+                .map(|&i| (self.name(i), f(&self.initial.species[i])))
                 .collect(),
         )
-    };
+    }
+}
 
-    // Die contents at the end.
+/// The die contents at the end: mass and count, in all and per species;
+/// returns the mass per species.
+fn die_contents(r: &FillRecord, s: &mut Summary) -> Vec<f64> {
+    let n_sp = r.species.len().max(r.initial.species.len());
     let mut mass_by = vec![0.0; n_sp];
     let mut count_by = vec![0usize; n_sp];
-    for v in r.final_state.iter().filter(|v| v.in_box(&r.die, two_d)) {
+    for v in r
+        .final_state
+        .iter()
+        .filter(|v| v.in_box(&r.die, r.dimension_2d))
+    {
         let k = v.species as usize;
         if k >= mass_by.len() {
             mass_by.resize(k + 1, 0.0);
@@ -349,17 +395,29 @@ pub fn summarise(r: &FillRecord, s: &mut Summary) -> Vec<(String, String)> {
         mass_by[k] += v.mass;
         count_by[k] += 1;
     }
-    let die_mass: f64 = mass_by.iter().sum();
-    s.die_mass_kg = Some(die_mass);
+    s.die_mass_kg = Some(mass_by.iter().sum());
     s.die_particles = Some(count_by.iter().sum::<usize>());
-    s.die_mass_by_species_kg = Some((0..mass_by.len()).map(|i| (name(i), mass_by[i])).collect());
-    s.die_particles_by_species = Some(
-        (0..count_by.len())
-            .map(|i| (name(i), count_by[i]))
+    s.die_mass_by_species_kg = Some(
+        (0..mass_by.len())
+            .map(|i| (r.name(i), mass_by[i]))
             .collect(),
     );
+    s.die_particles_by_species = Some(
+        (0..count_by.len())
+            .map(|i| (r.name(i), count_by[i]))
+            .collect(),
+    );
+    mass_by
+}
 
-    // Fill measures.
+/// T̄, M̄, φ, M*, m_full, δ and the settled bed's measures; m/φ over time
+/// into `files`.
+fn fill_measures(
+    r: &FillRecord,
+    s: &mut Summary,
+    die_mass: f64,
+    files: &mut Vec<(String, String)>,
+) -> FillMeasures {
     let totals: Vec<(f64, f64)> = r
         .samples
         .iter()
@@ -389,8 +447,13 @@ pub fn summarise(r: &FillRecord, s: &mut Summary) -> Vec<(String, String)> {
         }
         files.push(("m_over_phi.csv".to_string(), c));
     }
+    f
+}
 
-    // Dimensionless groups, per species (for air in a vacuum run).
+/// The dimensionless groups per species (for air in a vacuum run), ζ and
+/// the regime.
+fn dimensionless_groups(r: &FillRecord, s: &mut Summary, present: &[usize]) {
+    let per_species = |f: &dyn Fn(&SpeciesStats) -> f64| r.per_species(present, f);
     let (rho_a, eta) = r.gas.unwrap_or((air_density(), AIR_VISCOSITY));
     let g = r.gravity;
     let b0 = r.die.max.x - r.die.min.x;
@@ -418,14 +481,16 @@ pub fn summarise(r: &FillRecord, s: &mut Summary) -> Vec<(String, String)> {
         s.eta_star = Some(e);
         s.beverloo_group = per_species(&|st| beverloo_group(e, dp_star(st.mean_diameter(), b0)));
     }
+}
 
-    // The bed in the die, partitioned (mixtures only).
+/// The bed in the die, partitioned (mixtures only).
+fn partitioned_die_bed(r: &FillRecord, s: &mut Summary, fill_ratio: Option<f64>) -> Option<DieBed> {
     let mixture = r.initial.light.is_some() || r.initial.fines.is_some();
-    let full_3d = !two_d && !r.periodic_z;
-    let die_bed: Option<DieBed> = if mixture {
+    let full_3d = !r.dimension_2d && !r.periodic_z;
+    let die_bed = if mixture {
         r.config
             .die
-            .die_bed(&r.die, r.final_state, two_d, full_3d, f.fill_ratio)
+            .die_bed(&r.die, r.final_state, r.dimension_2d, full_3d, fill_ratio)
     } else {
         None
     };
@@ -433,87 +498,112 @@ pub fn summarise(r: &FillRecord, s: &mut Summary) -> Vec<(String, String)> {
         s.die_layers = Some(d.layers);
         s.die_bed_top_m = Some(d.top);
     }
+    die_bed
+}
 
-    // Density mixtures. An undefined D_c is written as null (NaN).
+/// The die's totals that the size-mixture keys need.
+struct DieTotals<'a> {
+    mass_by: &'a [f64],
+    mass: f64,
+    fill_time: Option<f64>,
+}
+
+/// The keys of a density mixture with light species `l` and initial light
+/// concentration `c_m`. An undefined D_c is written as null (NaN).
+fn density_mixture(
+    r: &FillRecord,
+    s: &mut Summary,
+    l: u32,
+    c_m: f64,
+    die_bed: Option<&DieBed>,
+    files: &mut Vec<(String, String)>,
+) {
+    let two_d = r.dimension_2d;
     let undefined = |x: Option<f64>| Some(x.unwrap_or(f64::NAN));
-    if let (Some(l), Some(c_m)) = (r.initial.light, r.initial.light_concentration) {
-        s.light_species = Some(name(l as usize));
-        s.initial_light_concentration = Some(c_m);
-        if let Some(sh) = &r.initial.shoe {
-            s.shoe_concentration_columns = Some(sh.columns.clone());
-            s.shoe_concentration_layers = Some(sh.layers.clone());
-            s.shoe_dc_horizontal = undefined(sh.dc_horizontal);
-            s.shoe_dc_vertical = undefined(sh.dc_vertical);
-        }
-        s.nflp = nflp(r.final_state, &r.die, two_d, l);
-        if let Some(d) = &die_bed {
-            let mut c = CellVolumes::default();
-            c.measure(&d.columns, r.final_state, l);
-            s.concentration_columns = Some(c.concentrations());
-            s.dc_horizontal = undefined(concentration_deviation(&c, c_m));
-            c.measure(&d.layers_partition, r.final_state, l);
-            s.concentration_layers = Some(c.concentrations());
-            s.dc_vertical = undefined(concentration_deviation(&c, c_m));
-            if let Some(p) = &d.depth {
-                c.measure(p, r.final_state, l);
-                s.concentration_depth = Some(c.concentrations());
-            }
-        }
-        if let Some(cs) = r.concentration.filter(|c| !c.is_empty()) {
-            files.push(("concentration_die.csv".to_string(), cs.csv()));
+    s.light_species = Some(r.name(l as usize));
+    s.initial_light_concentration = Some(c_m);
+    if let Some(sh) = &r.initial.shoe {
+        s.shoe_concentration_columns = Some(sh.columns.clone());
+        s.shoe_concentration_layers = Some(sh.layers.clone());
+        s.shoe_dc_horizontal = undefined(sh.dc_horizontal);
+        s.shoe_dc_vertical = undefined(sh.dc_vertical);
+    }
+    s.nflp = nflp(r.final_state, &r.die, two_d, l);
+    if let Some(d) = die_bed {
+        let mut c = CellVolumes::default();
+        c.measure(&d.columns, r.final_state, l);
+        s.concentration_columns = Some(c.concentrations());
+        s.dc_horizontal = undefined(concentration_deviation(&c, c_m));
+        c.measure(&d.layers_partition, r.final_state, l);
+        s.concentration_layers = Some(c.concentrations());
+        s.dc_vertical = undefined(concentration_deviation(&c, c_m));
+        if let Some(p) = &d.depth {
+            c.measure(p, r.final_state, l);
+            s.concentration_depth = Some(c.concentrations());
         }
     }
+    if let Some(cs) = r.concentration.filter(|c| !c.is_empty()) {
+        files.push(("concentration_die.csv".to_string(), cs.csv()));
+    }
+}
 
-    // Size mixtures.
-    if let (Some(fi), Some(x_f)) = (r.initial.fines, r.initial.fines_fraction) {
-        let fine = &r.initial.species[fi as usize];
-        let coarse = present
-            .iter()
-            .find(|&&i| i != fi as usize)
-            .map(|&i| &r.initial.species[i]);
-        s.fines_species = Some(name(fi as usize));
-        s.fines_mass_fraction_bed = Some(x_f);
-        if let Some(c) = coarse {
-            s.coarse_to_fine_diameter_ratio = Some(c.mean_diameter() / fine.mean_diameter());
-            s.limiting_fines_fraction = Some(limiting_fines_fraction(
-                c.mean_diameter(),
-                fine.mean_diameter(),
-            ));
-        }
-        if die_mass > 0.0 {
-            let fm = mass_by.get(fi as usize).copied().unwrap_or(0.0);
-            s.fines_fraction_die = Some(fm / die_mass);
-        }
-        if let Some(d) = &die_bed {
-            let cells = |p: &Partition| Some(cell_fines_fractions(p, r.final_state, fi, x_f));
-            s.fines_fraction_columns = cells(&d.columns);
-            s.fines_fraction_layers = cells(&d.layers_partition);
-            if let Some(p) = &d.depth {
-                s.fines_fraction_depth = cells(p);
-            }
-        }
-        let fill_samples = f
-            .fill_time
-            .and_then(|t| r.samples.iter().position(|x| x.0 == t))
-            .unwrap_or(r.samples.len().saturating_sub(1));
-        let stride = default_stride(fill_samples, r.config.fines_intervals);
-        let rows = fines_series(r.samples, fi, stride);
-        if !rows.is_empty() {
-            let mut c = String::from("m_over_m_total,x_sample,x_die,time_s\n");
-            for w in rows {
-                let _ = writeln!(
-                    c,
-                    "{},{},{},{}",
-                    num(w.m_over_m_total),
-                    num(w.x_sample),
-                    num(w.x_die),
-                    num(w.time)
-                );
-            }
-            files.push(("fines.csv".to_string(), c));
+/// The keys of a size mixture with fines species `fi` and bed fines
+/// fraction `x_f`, and fines.csv.
+fn size_mixture(
+    r: &FillRecord,
+    s: &mut Summary,
+    (fi, x_f): (u32, f64),
+    present: &[usize],
+    die: &DieTotals,
+    die_bed: Option<&DieBed>,
+    files: &mut Vec<(String, String)>,
+) {
+    let fine = &r.initial.species[fi as usize];
+    let coarse = present
+        .iter()
+        .find(|&&i| i != fi as usize)
+        .map(|&i| &r.initial.species[i]);
+    s.fines_species = Some(r.name(fi as usize));
+    s.fines_mass_fraction_bed = Some(x_f);
+    if let Some(c) = coarse {
+        s.coarse_to_fine_diameter_ratio = Some(c.mean_diameter() / fine.mean_diameter());
+        s.limiting_fines_fraction = Some(limiting_fines_fraction(
+            c.mean_diameter(),
+            fine.mean_diameter(),
+        ));
+    }
+    if die.mass > 0.0 {
+        let fm = die.mass_by.get(fi as usize).copied().unwrap_or(0.0);
+        s.fines_fraction_die = Some(fm / die.mass);
+    }
+    if let Some(d) = die_bed {
+        let cells = |p: &Partition| Some(cell_fines_fractions(p, r.final_state, fi, x_f));
+        s.fines_fraction_columns = cells(&d.columns);
+        s.fines_fraction_layers = cells(&d.layers_partition);
+        if let Some(p) = &d.depth {
+            s.fines_fraction_depth = cells(p);
         }
     }
-    files
+    let fill_samples = die
+        .fill_time
+        .and_then(|t| r.samples.iter().position(|x| x.0 == t))
+        .unwrap_or(r.samples.len().saturating_sub(1));
+    let stride = default_stride(fill_samples, r.config.fines_intervals);
+    let rows = fines_series(r.samples, fi, stride);
+    if !rows.is_empty() {
+        let mut c = String::from("m_over_m_total,x_sample,x_die,time_s\n");
+        for w in rows {
+            let _ = writeln!(
+                c,
+                "{},{},{},{}",
+                num(w.m_over_m_total),
+                num(w.x_sample),
+                num(w.x_die),
+                num(w.time)
+            );
+        }
+        files.push(("fines.csv".to_string(), c));
+    }
 }
 
 #[cfg(test)]
