@@ -5,9 +5,10 @@
 //! `simulation.rs`, the analysis of the fill in
 //! `analysis::report::summarise`) and writes it with [`Summary::to_json`];
 //! the CLI, sweeps, reproduce, plots and the run report read it back with
-//! `serde_json::from_str::<Summary>`. Where a summary
-//! is looked up by a key the user names (a sweep's `[[plots]]`), it is
-//! converted to a `serde_json::Value` with [`Summary::to_value`].
+//! `serde_json::from_str::<Summary>`. Where a summary is looked up by a
+//! key the user names (a sweep's `[[plots]]`), or shown key by key (the
+//! run report), it is converted to a JSON object with
+//! [`Summary::to_value`].
 //!
 //! The file's form is fixed by this struct:
 //! - keys in sorted order: the fields are declared in sorted order (the
