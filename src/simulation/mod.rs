@@ -32,7 +32,6 @@ use crate::output::atomic::write_atomic;
 use crate::output::checkpoint::{self, AnyWorld, Checkpoint, FORMAT_VERSION};
 use crate::output::manifest::{Manifest, Session, now_rfc3339};
 use driver::Driver;
-use serde_json::Value;
 use settling::{frozen, install_filling_walls};
 use sha2::{Digest, Sha256};
 use std::fs::{self, File, OpenOptions};
@@ -82,7 +81,7 @@ impl RunOptions {
 /// How a run ended.
 #[derive(Debug)]
 pub enum RunOutcome {
-    Finished(Value),
+    Finished(Box<crate::output::summary::Summary>),
     Interrupted { step: u64 },
 }
 
