@@ -169,16 +169,13 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "run".into());
-    let read_json = |f: &str| -> Value {
-        std::fs::read_to_string(dir.join(f))
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok())
-            .unwrap_or(Value::Null)
-    };
     let summary: Option<Summary> = std::fs::read_to_string(dir.join("summary.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok());
-    let manifest = read_json("manifest.json");
+    let manifest: Value = std::fs::read_to_string(dir.join("manifest.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(Value::Null);
 
     let mut h = String::new();
     let _ = write!(
@@ -189,6 +186,29 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
         html(&name),
         html(&name)
     );
+    meta_line(&mut h, &manifest);
+    let frames = listing(dir, "snapshots", ".png");
+    let plots = listing(dir, "plots", ".png");
+    let has_gif = dir.join("animation.gif").is_file();
+    nav(&mut h, has_gif, !frames.is_empty(), !plots.is_empty());
+    summary_table(&mut h, summary.as_ref());
+    if has_gif {
+        h.push_str("<h2 id=\"animation\">Animation</h2>\n<p><img class=\"anim\" src=\"animation.gif\" alt=\"animation of the fill\"></p>\n");
+    }
+    if !frames.is_empty() {
+        snapshots(&mut h, &frames, summary.as_ref());
+    }
+    if !plots.is_empty() {
+        plot_grid(&mut h, dir, &plots);
+    }
+    file_list(&mut h, dir);
+    case_and_log(&mut h, dir);
+    h.push_str("</body>\n</html>\n");
+    Ok(h)
+}
+
+/// The line of who ran what, when, from the manifest.
+fn meta_line(h: &mut String, manifest: &Value) {
     if manifest.is_object() {
         let m = |k: &str| value_text(&manifest[k]);
         let _ = writeln!(
@@ -213,19 +233,18 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
             )
         );
     }
+}
 
-    let frames = listing(dir, "snapshots", ".png");
-    let plots = listing(dir, "plots", ".png");
-    let pvds = listing(dir, "vtk", ".pvd");
-    let has_gif = dir.join("animation.gif").is_file();
+/// The page's table of contents.
+fn nav(h: &mut String, has_gif: bool, has_frames: bool, has_plots: bool) {
     let mut nav = vec![("summary", "Summary")];
     if has_gif {
         nav.push(("animation", "Animation"));
     }
-    if !frames.is_empty() {
+    if has_frames {
         nav.push(("snapshots", "Snapshots"));
     }
-    if !plots.is_empty() {
+    if has_plots {
         nav.push(("plots", "Plots"));
     }
     nav.extend([("files", "Files"), ("case", "Case"), ("log", "Log")]);
@@ -234,10 +253,12 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
         let _ = write!(h, "<a href=\"#{id}\">{t}</a>");
     }
     h.push_str("</nav>\n");
+}
 
-    // Summary.
+/// Every key of summary.json and its value.
+fn summary_table(h: &mut String, summary: Option<&Summary>) {
     h.push_str("<h2 id=\"summary\">Summary</h2>\n");
-    match &summary {
+    match summary {
         Some(s) => {
             h.push_str("<table>\n<tr><th>key</th><th>value</th></tr>\n");
             for (k, v) in &s.to_value() {
@@ -253,67 +274,68 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
         }
         None => h.push_str("<p>No summary.json: the run has not finished (see the log).</p>\n"),
     }
+}
 
-    if has_gif {
-        h.push_str("<h2 id=\"animation\">Animation</h2>\n<p><img class=\"anim\" src=\"animation.gif\" alt=\"animation of the fill\"></p>\n");
-    }
-
-    if !frames.is_empty() {
-        let dt = summary.as_ref().and_then(|s| defined(Some(s.dt_s)));
-        let n = frames.len();
-        let shown = SNAPSHOTS_SHOWN.min(n);
+/// A few frames spread over the fill, with their steps and times.
+fn snapshots(h: &mut String, frames: &[String], summary: Option<&Summary>) {
+    let dt = summary.and_then(|s| defined(Some(s.dt_s)));
+    let n = frames.len();
+    let shown = SNAPSHOTS_SHOWN.min(n);
+    let _ = writeln!(
+        h,
+        "<h2 id=\"snapshots\">Snapshots</h2>\n<p>{shown} of {n} frames; all are in <a href=\"snapshots/\">snapshots/</a>.</p>\n<div class=\"grid\">"
+    );
+    let mut last = usize::MAX;
+    for k in 0..shown {
+        let idx = if shown > 1 {
+            k * (n - 1) / (shown - 1)
+        } else {
+            0
+        };
+        if idx == last {
+            continue;
+        }
+        last = idx;
+        let f = &frames[idx];
+        let caption = match (frame_step(f), dt) {
+            (Some(s), Some(dt)) => format!("step {s}, t = {:.3} ms", s as f64 * dt * 1e3),
+            (Some(s), None) => format!("step {s}"),
+            _ => f.clone(),
+        };
         let _ = writeln!(
             h,
-            "<h2 id=\"snapshots\">Snapshots</h2>\n<p>{shown} of {n} frames; all are in <a href=\"snapshots/\">snapshots/</a>.</p>\n<div class=\"grid\">"
+            "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\" loading=\"lazy\"></a><figcaption>{1}</figcaption></figure>",
+            href(f),
+            html(&caption)
         );
-        let mut last = usize::MAX;
-        for k in 0..shown {
-            let idx = if shown > 1 {
-                k * (n - 1) / (shown - 1)
-            } else {
-                0
-            };
-            if idx == last {
-                continue;
-            }
-            last = idx;
-            let f = &frames[idx];
-            let caption = match (frame_step(f), dt) {
-                (Some(s), Some(dt)) => format!("step {s}, t = {:.3} ms", s as f64 * dt * 1e3),
-                (Some(s), None) => format!("step {s}"),
-                _ => f.clone(),
-            };
-            let _ = writeln!(
-                h,
-                "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\" loading=\"lazy\"></a><figcaption>{1}</figcaption></figure>",
-                href(f),
-                html(&caption)
-            );
-        }
-        h.push_str("</div>\n");
     }
+    h.push_str("</div>\n");
+}
 
-    if !plots.is_empty() {
-        h.push_str("<h2 id=\"plots\">Plots</h2>\n<div class=\"grid plots\">\n");
-        for p in &plots {
-            let csv = format!("{}.csv", p.trim_end_matches(".png"));
-            let stem = p.trim_start_matches("plots/").trim_end_matches(".png");
-            let data = if dir.join(&csv).is_file() {
-                format!(" (<a href=\"{}\">data</a>)", href(&csv))
-            } else {
-                String::new()
-            };
-            let _ = writeln!(
-                h,
-                "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\" loading=\"lazy\"></a><figcaption>{1}{data}</figcaption></figure>",
-                href(p),
-                html(stem)
-            );
-        }
-        h.push_str("</div>\n");
+/// Every plot, with a link to its data.
+fn plot_grid(h: &mut String, dir: &Path, plots: &[String]) {
+    h.push_str("<h2 id=\"plots\">Plots</h2>\n<div class=\"grid plots\">\n");
+    for p in plots {
+        let csv = format!("{}.csv", p.trim_end_matches(".png"));
+        let stem = p.trim_start_matches("plots/").trim_end_matches(".png");
+        let data = if dir.join(&csv).is_file() {
+            format!(" (<a href=\"{}\">data</a>)", href(&csv))
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            h,
+            "<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\" loading=\"lazy\"></a><figcaption>{1}{data}</figcaption></figure>",
+            href(p),
+            html(stem)
+        );
     }
+    h.push_str("</div>\n");
+}
 
-    // Files.
+/// Every file of the run directory worth opening.
+fn file_list(h: &mut String, dir: &Path) {
+    let pvds = listing(dir, "vtk", ".pvd");
     h.push_str("<h2 id=\"files\">Files</h2>\n<ul>\n");
     let mut files = listing(dir, "", ".csv");
     files.extend(listing(dir, "", ".json"));
@@ -334,8 +356,10 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
         h.push_str("<li><a href=\"checkpoints/\">checkpoints/</a> (resume, settled bed)</li>\n");
     }
     h.push_str("</ul>\n");
+}
 
-    // Case and log.
+/// The case files and the log, inline.
+fn case_and_log(h: &mut String, dir: &Path) {
     h.push_str("<h2 id=\"case\">Case</h2>\n");
     let mut any = false;
     for (f, what) in [
@@ -370,8 +394,6 @@ pub fn report_html(dir: &Path) -> io::Result<String> {
         }
         None => h.push_str("<p>No log.txt.</p>\n"),
     }
-    h.push_str("</body>\n</html>\n");
-    Ok(h)
 }
 
 #[cfg(test)]
