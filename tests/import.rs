@@ -376,3 +376,91 @@ fn malformed_decks_exit_2_naming_file_line_and_command() {
         assert!(!out.exists());
     }
 }
+
+/// SHA-256 of a text, hex.
+fn sha256(text: &str) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The resolved case (`Case::to_toml`, what a run stores as case.toml) of
+/// each import of the reference decks is pinned: how the importer writes
+/// its text (layout, comments) may change, the case that text describes
+/// must not. The imports: both decks with flowdata beside them (air), the
+/// particles deck alone (with and without a gas table beside it), the gas
+/// table given explicitly, and the tests' shortened decks in vacuum and in
+/// air.
+#[test]
+fn imported_decks_resolve_to_the_pinned_cases() {
+    let tmp = tempfile::tempdir().unwrap();
+    let alone = tmp.path().join("alone");
+    fs::create_dir_all(&alone).unwrap();
+    fs::copy(decks().join("particles.deck"), alone.join("particles.deck")).unwrap();
+    let short: Vec<PathBuf> = [false, true]
+        .into_iter()
+        .map(|air| {
+            let dir = tmp.path().join(if air { "air" } else { "vacuum" });
+            fs::create_dir_all(&dir).unwrap();
+            short_decks(&dir, 60, air);
+            dir
+        })
+        .collect();
+    let both = |dir: &Path, gas: Option<PathBuf>| Sources {
+        particles: dir.join("particles.deck"),
+        filling: Some(dir.join("filling.deck")),
+        gas,
+    };
+    let imports = [
+        (
+            "both decks, flowdata beside",
+            both(&decks(), None),
+            "e6bba0ecc66bf79ff5e63a49a9a506e677f9124ee80c394888fab80124fe18ed",
+        ),
+        (
+            "particles deck alone, flowdata beside",
+            Sources {
+                particles: decks().join("particles.deck"),
+                filling: None,
+                gas: None,
+            },
+            "789fbc857667fe59a82e4582498726fb4008176128490ed70ad67ba2677560d1",
+        ),
+        (
+            "particles deck alone, no gas table",
+            Sources {
+                particles: alone.join("particles.deck"),
+                filling: None,
+                gas: None,
+            },
+            "313405b65f2cf0e82f890352568b24d6adb86cf9e4fa77022a03057131b1d630",
+        ),
+        (
+            "both decks, --gas flowdata",
+            both(&decks(), Some(decks().join("flowdata"))),
+            "e6bba0ecc66bf79ff5e63a49a9a506e677f9124ee80c394888fab80124fe18ed",
+        ),
+        (
+            "shortened decks, vacuum",
+            both(&short[0], None),
+            "84fafbd5c03b24783f0f65a4d5f4150e5f658392951d6fa6690cff310065bec5",
+        ),
+        (
+            "shortened decks, air",
+            both(&short[1], None),
+            "d66b545d116d1d357af82965290884edb04d8403f2c930618b0b0953acb827d0",
+        ),
+    ];
+    let mut wrong = vec![];
+    for (name, src, pinned) in imports {
+        let text = import(&src).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let case = parse_case(&text, Path::new("case.toml")).unwrap();
+        let digest = sha256(&case.to_toml());
+        if digest != pinned {
+            wrong.push(format!("{name}: {digest}"));
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
