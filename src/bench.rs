@@ -34,10 +34,11 @@ use crate::case::{
     Case, Damping, Dimension, Material, OutputSpec, ParticleSpec, WallShape, WallSpec,
 };
 use crate::dem::dim::{Dim, Dim2, Dim3, Vector};
-use crate::dem::world::{SetupError, StepError, Stepper, World};
+use crate::dem::world::{StepError, Stepper, World};
 use crate::geometry::periodic::separation;
 use glam::DVec3;
 use serde_json::{Value, json};
+use std::convert::Infallible;
 use std::time::Instant;
 
 /// Particle diameter d (m).
@@ -233,8 +234,12 @@ impl BenchConfig {
     }
 
     /// The benchmark world, with the exact time step and skin of sc_settle.
-    pub fn world<D: Dim>(&self) -> Result<World<D>, SetupError> {
-        let mut w = World::<D>::from_case(&self.case())?;
+    ///
+    /// It cannot fail (the case is valid by construction); the `Result`
+    /// stays until the callers that unwrap it are moved with the stepper's
+    /// tests.
+    pub fn world<D: Dim>(&self) -> Result<World<D>, Infallible> {
+        let mut w = World::<D>::from_case(&self.case());
         w.dt = TIME_STEP;
         w.neighbours.skin = SKIN;
         Ok(w)
@@ -315,8 +320,6 @@ pub enum BenchError {
     Zero,
     #[error("cannot start {0} threads: {1}")]
     Pool(usize, rayon::ThreadPoolBuildError),
-    #[error("benchmark set-up: {0}")]
-    Setup(#[from] SetupError),
     #[error(transparent)]
     Step(#[from] StepError),
 }
@@ -381,7 +384,7 @@ fn run_dim<D: Dim>(bench: &BenchConfig, cfg: &RunConfig) -> Result<Value, BenchE
         .build()
         .map_err(|e| BenchError::Pool(threads, e))?;
     let setup = Instant::now();
-    let mut world = bench.world::<D>()?;
+    let Ok(mut world) = bench.world::<D>();
     let ke0 = world.kinetic_energy();
     // The first build belongs to the set-up, as in LIGGGHTS (whose "Loop
     // time" excludes `setup()`, where its neighbour lists are first built).

@@ -22,7 +22,7 @@ use crate::analysis::report::{
 };
 use crate::case::{Case, CaseError, Dimension, load_case};
 use crate::dem::dim::{Dim, Dim2, Dim3, Vector};
-use crate::dem::world::{SetupError, StepError, Stepper, World};
+use crate::dem::world::{StepError, Stepper, World};
 use crate::geometry::wall::Wall;
 use crate::output::atomic::write_atomic;
 use crate::output::checkpoint::{self, AnyWorld, Checkpoint, FORMAT_VERSION, ObserverState, Stage};
@@ -88,8 +88,6 @@ pub enum RunOutcome {
 pub enum RunError {
     #[error(transparent)]
     Case(#[from] CaseError),
-    #[error("{file}: {0}", file = .1.display())]
-    Setup(SetupError, PathBuf),
     #[error("{0}: the output directory exists; pass --force to replace it")]
     Exists(PathBuf),
     #[error("{0}: not a diefill run directory (no manifest.json); refusing to replace it")]
@@ -113,7 +111,6 @@ impl RunError {
     pub fn exit_code(&self) -> i32 {
         match self {
             RunError::Case(_)
-            | RunError::Setup(..)
             | RunError::Exists(_)
             | RunError::NotARunDir(_)
             | RunError::Resume(..) => 2,
@@ -185,16 +182,15 @@ fn frozen<V: Vector>(walls: &[Wall<V>], absent: &[usize]) -> Vec<Wall<V>> {
         .collect()
 }
 
-/// Run `case` (whose source file is `file`) into `opts.out`.
-pub fn run(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunOutcome, RunError> {
-    // Build the world first: set-up errors must leave nothing written.
+/// Run `case` into `opts.out`.
+pub fn run(case: &Case, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     match case.dimension {
         Dimension::Two => {
-            let w = World::<Dim2>::from_case(case).map_err(|e| RunError::Setup(e, file.into()))?;
+            let w = World::<Dim2>::from_case(case);
             start(w, case, opts)
         }
         Dimension::Three => {
-            let w = World::<Dim3>::from_case(case).map_err(|e| RunError::Setup(e, file.into()))?;
+            let w = World::<Dim3>::from_case(case);
             start(w, case, opts)
         }
     }

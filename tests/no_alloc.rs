@@ -100,7 +100,7 @@ fn step_loop_does_not_allocate() {
     for threads in [1, 2] {
         // Walls (plane and rectangle), spheres thrown sideways hard enough
         // that the lists are rebuilt within the window.
-        let mut w = World::<Dim3>::from_case(&case).unwrap();
+        let mut w = World::<Dim3>::from_case(&case);
         for v in &mut w.particles.vel {
             *v *= 20.0;
         }

@@ -87,7 +87,7 @@ fn look_at_a_fill() {
             .map(diefill::scenario::scenario_to_toml),
         ..Default::default()
     };
-    run(&case, Path::new(&name), &opts).unwrap();
+    run(&case, &opts).unwrap();
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let end = summary["end_time_s"].as_f64().unwrap();

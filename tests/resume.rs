@@ -41,17 +41,13 @@ fn resume_is_bitwise_identical_and_thread_count_does_not_matter() {
     let b = tmp.path().join("b");
     let c = tmp.path().join("c");
 
-    let out = in_pool(2, || {
-        run(&case, Path::new("falling.toml"), &opts(&a, None)).unwrap()
-    });
+    let out = in_pool(2, || run(&case, &opts(&a, None)).unwrap());
     assert!(matches!(out, RunOutcome::Finished(_)));
     let sa = summary(&a);
     assert!(sa["steps"].as_u64().unwrap() > 1000);
 
     // Same case on one thread: bitwise the same final state.
-    in_pool(1, || {
-        run(&case, Path::new("falling.toml"), &opts(&c, None)).unwrap()
-    });
+    in_pool(1, || run(&case, &opts(&c, None)).unwrap());
     assert_eq!(sa["state_digest"], summary(&c)["state_digest"]);
     assert_eq!(
         fs::read(a.join("trace.csv")).unwrap(),
@@ -62,9 +58,7 @@ fn resume_is_bitwise_identical_and_thread_count_does_not_matter() {
     // a different thread count.
     let steps = sa["steps"].as_u64().unwrap();
     let stop = steps / 2 + 13;
-    let out = in_pool(2, || {
-        run(&case, Path::new("falling.toml"), &opts(&b, Some(stop))).unwrap()
-    });
+    let out = in_pool(2, || run(&case, &opts(&b, Some(stop))).unwrap());
     assert!(matches!(out, RunOutcome::Interrupted { .. }));
     assert!(!b.join("summary.json").exists());
     for f in ["trace.csv", "die_mass.csv"] {
@@ -92,7 +86,7 @@ fn changed_case_is_not_resumed() {
     let case = parse_case(&text, Path::new("x.toml")).unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path().join("d");
-    run(&case, Path::new("x.toml"), &opts(&d, Some(100))).unwrap();
+    run(&case, &opts(&d, Some(100))).unwrap();
     let p = d.join("case.toml");
     let t = fs::read_to_string(&p)
         .unwrap()
@@ -117,14 +111,10 @@ fn resume_in_air_is_bitwise_identical() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a");
     let b = tmp.path().join("b");
-    in_pool(2, || {
-        run(&case, Path::new("air.toml"), &opts(&a, None)).unwrap()
-    });
+    in_pool(2, || run(&case, &opts(&a, None)).unwrap());
     let sa = summary(&a);
     let stop = sa["steps"].as_u64().unwrap() / 2 + 3;
-    let out = in_pool(2, || {
-        run(&case, Path::new("air.toml"), &opts(&b, Some(stop))).unwrap()
-    });
+    let out = in_pool(2, || run(&case, &opts(&b, Some(stop))).unwrap());
     assert!(matches!(out, RunOutcome::Interrupted { .. }));
     let out = in_pool(1, || resume(&b, &opts(&b, None)).unwrap());
     assert!(matches!(out, RunOutcome::Finished(_)));
@@ -170,7 +160,7 @@ fn a_fill_that_nothing_watches_still_ends() {
         let (tx, rx) = std::sync::mpsc::channel();
         let d = dir.clone();
         std::thread::spawn(move || {
-            let out = in_pool(1, || run(&case, Path::new("falling.toml"), &opts(&d, None)));
+            let out = in_pool(1, || run(&case, &opts(&d, None)));
             let _ = tx.send(out.map(|o| matches!(o, RunOutcome::Finished(_))));
         });
         let finished = rx

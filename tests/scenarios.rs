@@ -215,7 +215,7 @@ fn run_text(text: &str, dir: &Path) -> serde_json::Value {
         bed_cache_off: true,
         ..Default::default()
     };
-    match run(&loaded.case, Path::new("small.toml"), &opts).unwrap() {
+    match run(&loaded.case, &opts).unwrap() {
         RunOutcome::Finished(s) => s,
         RunOutcome::Interrupted { .. } => panic!("interrupted"),
     }
@@ -271,7 +271,7 @@ fn stationary_fill_settles_completes_and_never_loses_mass() {
             bed_cache: Some(beds.clone()),
             ..Default::default()
         };
-        run(&loaded.case, Path::new("small.toml"), &opts).unwrap();
+        run(&loaded.case, &opts).unwrap();
     }
     let log = fs::read_to_string(tmp.path().join("c").join("log.txt")).unwrap();
     assert!(log.contains("reusing the settled bed"), "{log}");
@@ -418,7 +418,7 @@ min = 0.0
 max = 2.4e-3
 "#;
     let case = diefill::case::parse_case(text, Path::new("slice.toml")).unwrap();
-    let mut w = World::<Dim3>::from_case(&case).unwrap();
+    let mut w = World::<Dim3>::from_case(&case);
     let mut st = Stepper::new();
     let steps = (2.0e-3 / w.dt) as usize;
     for _ in 0..steps {
@@ -514,7 +514,7 @@ sample_interval = 1.0e-3
             bed_cache: Some(beds.clone()),
             ..Default::default()
         };
-        match run(&loaded.case, Path::new("interval.toml"), &opts).unwrap() {
+        match run(&loaded.case, &opts).unwrap() {
             RunOutcome::Finished(s) => s,
             RunOutcome::Interrupted { .. } => panic!("interrupted"),
         }

@@ -3,17 +3,16 @@
 use crate::analysis::air_sensitivity;
 use crate::case::{Case, Dimension};
 use crate::dem::dim::{Dim2, Dim3};
-use crate::dem::world::{SetupError, World};
+use crate::dem::world::World;
 
-pub fn print(case: &Case, file: &std::path::Path) -> Result<(), SetupError> {
-    // Building the world runs the set-up checks too.
+pub fn print(case: &Case, file: &std::path::Path) {
     let (dt_c, dt) = match case.dimension {
         Dimension::Two => {
-            let w = World::<Dim2>::from_case(case)?;
+            let w = World::<Dim2>::from_case(case);
             (w.rayleigh_dt, w.dt)
         }
         Dimension::Three => {
-            let w = World::<Dim3>::from_case(case)?;
+            let w = World::<Dim3>::from_case(case);
             (w.rayleigh_dt, w.dt)
         }
     };
@@ -93,5 +92,4 @@ pub fn print(case: &Case, file: &std::path::Path) -> Result<(), SetupError> {
         "  memory estimate      {:.1} MiB",
         bytes / (1024.0 * 1024.0)
     );
-    Ok(())
 }

@@ -405,7 +405,7 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
                 scenario_text: l.scenario_text,
             };
             eprintln!("running {} into {}", l.file.display(), out.display());
-            report(simulation::run(&l.case, &l.file, &opts)?, &out)
+            report(simulation::run(&l.case, &opts)?, &out)
         }
         Command::Resume {
             dir,
@@ -428,8 +428,7 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
         }
         Command::Check { case } => {
             let l = load(&case)?;
-            check::print(&l.case, &l.file)
-                .map_err(|e| CliError::Run(RunError::Setup(e, l.file.clone())))?;
+            check::print(&l.case, &l.file);
             Ok(0)
         }
         Command::Import {

@@ -21,7 +21,7 @@
 //! particle sums its slots in an order that depends only on the global ids,
 //! the result is bitwise identical for any number of threads.
 
-use crate::case::{Case, Dimension, WallShape};
+use crate::case::{Case, Dimension};
 use crate::cfd::GasPhase;
 use crate::cfd::solver::StepReport;
 use crate::dem::contact::batch::{Batch, Body, LANES};
@@ -40,13 +40,6 @@ use sha2::{Digest, Sha256};
 use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
-
-/// Problems found while turning a validated case into a world.
-#[derive(Debug, thiserror::Error)]
-pub enum SetupError {
-    #[error("{field}: {message}")]
-    Invalid { field: String, message: String },
-}
 
 /// A run-time failure (exit code 1).
 #[derive(Debug, thiserror::Error)]
@@ -92,26 +85,16 @@ pub const PARALLEL_MIN_WALLS: usize = 256;
 pub const SKIN_FRACTION: f64 = 0.1;
 
 impl<D: Dim> World<D> {
-    /// Build the world of a validated case. Particles are stored in id order
-    /// until the first neighbour build puts them in cell order.
-    pub fn from_case(case: &Case) -> Result<Self, SetupError> {
+    /// Build the world of a validated case (case validation holds every
+    /// rule, the rectangles' perpendicular edges and the period against the
+    /// neighbour cut-off included). Particles are stored in id order until
+    /// the first neighbour build puts them in cell order.
+    pub fn from_case(case: &Case) -> Self {
         let expected = match case.dimension {
             Dimension::Two => "2d",
             Dimension::Three => "3d",
         };
         assert_eq!(expected, D::NAME, "world dimension must match the case");
-        for (k, w) in case.walls.iter().enumerate() {
-            if let WallShape::Rectangle { edge_a, edge_b, .. } = w.shape {
-                let c = edge_a.normalize().dot(edge_b.normalize());
-                if c.abs() > 1e-9 {
-                    return Err(SetupError::Invalid {
-                        field: format!("walls[{k}].edge_b"),
-                        message: "rectangle edges must be perpendicular (edge_a · edge_b = 0)"
-                            .into(),
-                    });
-                }
-            }
-        }
         let mut order: Vec<usize> = (0..case.particles.len()).collect();
         order.sort_by_key(|&k| case.particles[k].id);
         let mut particles = Particles::<D>::default();
@@ -136,19 +119,6 @@ impl<D: Dim> World<D> {
             min: p.min,
             max: p.max,
         });
-        if let Some(p) = &periodic {
-            let cutoff = 2.0 * rmax + skin;
-            if p.length() <= 2.0 * cutoff {
-                return Err(SetupError::Invalid {
-                    field: "periodic.max".into(),
-                    message: format!(
-                        "the period ({:.4e} m) must exceed twice the neighbour cut-off, i.e. > {:.4e} m",
-                        p.length(),
-                        2.0 * cutoff
-                    ),
-                });
-            }
-        }
         let rayleigh_dt = case_rayleigh_step(case);
         let mut world = World {
             time: 0.0,
@@ -168,7 +138,7 @@ impl<D: Dim> World<D> {
                 p.wrap(x);
             }
         }
-        Ok(world)
+        world
     }
 
     /// Kinetic energy (translational + rotational) from the stored
@@ -2003,7 +1973,7 @@ mod tests {
             }
         }
         let bench = cfg.world::<Dim3>().unwrap();
-        let mut w = World::<Dim3>::from_case(&case).unwrap();
+        let mut w = World::<Dim3>::from_case(&case);
         (w.dt, w.neighbours.skin) = (bench.dt, bench.neighbours.skin);
         let mut stepper = Stepper::new();
         stepper.set_band_pairs(TASK_PAIRS);

@@ -60,19 +60,19 @@ pub fn case(dim: &str, particles: &[P], walls: &[String]) -> Case {
 
 pub fn world2(particles: &[P], walls: &[String]) -> (World<Dim2>, Vec<String>) {
     let c = case("2d", particles, walls);
-    (World::from_case(&c).unwrap(), c.species.clone())
+    (World::from_case(&c), c.species.clone())
 }
 
 pub fn world3(particles: &[P], walls: &[String]) -> (World<Dim3>, Vec<String>) {
     let c = case("3d", particles, walls);
-    (World::from_case(&c).unwrap(), c.species.clone())
+    (World::from_case(&c), c.species.clone())
 }
 
 /// The built-in 2-D settling heap (504 discs in a 12 mm box).
 pub fn heap() -> (World<Dim2>, Vec<String>) {
     let e = crate::presets::find("settling-heap-2d").expect("preset");
     let c = parse_case(&e.text, Path::new("heap.toml")).unwrap();
-    (World::from_case(&c).unwrap(), c.species.clone())
+    (World::from_case(&c), c.species.clone())
 }
 
 /// RGB of a pixel.

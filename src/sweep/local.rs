@@ -145,7 +145,6 @@ pub fn execute(
     run: &PlannedRun,
     state: RunState,
     out: &Path,
-    sweep_file: &Path,
     stop_after_steps: Option<u64>,
 ) -> Ended {
     let dir = run_dir(out, &run.name);
@@ -158,7 +157,6 @@ pub fn execute(
         bed_cache_off: false,
         scenario_text: run.scenario_text.clone(),
     };
-    let label = PathBuf::from(format!("{} [run {}]", sweep_file.display(), run.name));
     let result = match state {
         RunState::Resumable => simulation::resume(&dir, &opts),
         _ => {
@@ -167,7 +165,7 @@ pub fn execute(
             if dir.exists() && !dir.join("manifest.json").exists() {
                 let _ = std::fs::remove_dir_all(&dir);
             }
-            simulation::run(&run.case, &label, &opts)
+            simulation::run(&run.case, &opts)
         }
     };
     match result {
@@ -208,7 +206,7 @@ pub fn execute_logged(
         ),
     );
     let t0 = Instant::now();
-    let ended = execute(run, state, out, &sweep.file, stop_after_steps);
+    let ended = execute(run, state, out, stop_after_steps);
     log_line(
         out,
         &format!(

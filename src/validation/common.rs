@@ -197,7 +197,7 @@ impl<D: Dim> Sim<D> {
     /// an invalid one is a bug here, not bad input.
     pub fn new(case: &Case) -> Self {
         Sim {
-            world: World::from_case(case).expect("validation case must be valid"),
+            world: World::from_case(case),
             stepper: Stepper::new(),
         }
     }

@@ -148,10 +148,7 @@ fn vacuum_free_fall() -> Vec<Check> {
     let name = "gas: vacuum free fall";
     let (mut case, _) = gas_case(Dimension::Three, [1, 1, 1], 1e-3, [GasBoundary::Wall; 6]);
     case.gas = None;
-    let mut w = match World::<Dim3>::from_case(&case) {
-        Ok(w) => w,
-        Err(e) => return vec![Check::failed(name, e)],
-    };
+    let mut w = World::<Dim3>::from_case(&case);
     let mut st = Stepper::new();
     for _ in 0..1000 {
         if let Err(e) = st.step(&mut w) {

@@ -6,6 +6,7 @@ use super::check::{AXES, Checked, Checker, KeyPath, fmt_f64, fmt_str, fmt_vec};
 use super::materials::MaterialNames;
 use crate::case::raw::{RawAxis, RawParticle, RawPeriodic};
 use crate::case::{Dimension, ParticleSpec, Periodic};
+use crate::dem::world::SKIN_FRACTION;
 use std::collections::HashMap;
 
 impl Checker<'_> {
@@ -109,6 +110,20 @@ impl Checker<'_> {
                     ),
                 ));
             }
+        }
+        // Periodic images are found by the neighbour search, whose cut-off
+        // (the largest diameter plus the skin) half the period must exceed.
+        let cutoff = 2.0 * largest + SKIN_FRACTION * 2.0 * largest;
+        if max - min <= 2.0 * cutoff {
+            return Err(self.error(
+                "periodic.max",
+                None,
+                format!(
+                    "the period ({:.4e} m) must exceed twice the neighbour cut-off, i.e. > {:.4e} m",
+                    max - min,
+                    2.0 * cutoff
+                ),
+            ));
         }
         Ok(Periodic { axis, min, max })
     }

@@ -13,6 +13,10 @@ use glam::DVec3;
 /// and no usable normal.
 const PARALLEL_SINE_TOLERANCE: f64 = 1e-6;
 
+/// Two rectangle edges whose directions' cosine exceeds this are not
+/// perpendicular.
+const PERPENDICULAR_COSINE_TOLERANCE: f64 = 1e-9;
+
 impl Checker<'_> {
     pub(super) fn wall(&self, i: usize, w: &RawWall, names: &MaterialNames) -> Checked<WallSpec> {
         let f = |key| KeyPath::new("walls", i, key);
@@ -127,6 +131,16 @@ impl Checker<'_> {
                         f("edge_b"),
                         Some(fmt_vec(edge_b.to_array())),
                         "must not be parallel to edge_a: the two edges must span the rectangle",
+                    ));
+                }
+                // The wall contact takes the edges as the axes of the
+                // rectangle's own frame.
+                if edge_a.normalize().dot(edge_b.normalize()).abs() > PERPENDICULAR_COSINE_TOLERANCE
+                {
+                    return Err(self.error(
+                        f("edge_b"),
+                        None,
+                        "rectangle edges must be perpendicular (edge_a · edge_b = 0)",
                     ));
                 }
                 Ok(WallShape::Rectangle {

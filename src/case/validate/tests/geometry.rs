@@ -118,7 +118,7 @@ fn segment_length_must_be_positive() {
 }
 
 #[test]
-fn rectangle_edges_non_zero_and_not_parallel() {
+fn rectangle_edges_non_zero_and_perpendicular() {
     rejects(
         TWO_SPHERES,
         |r| r.walls[1].edge_a = Some([0.0; 3]),
@@ -136,6 +136,12 @@ fn rectangle_edges_non_zero_and_not_parallel() {
         |r| r.walls[1].edge_b = Some([-1e-3, 0.0, 0.0]),
         "walls[1].edge_b",
         "must not be parallel to edge_a",
+    );
+    let mut r = raw(TWO_SPHERES);
+    r.walls[1].edge_b = Some([1e-3, 2e-3, 0.0]);
+    assert_eq!(
+        validate(&r, file()).unwrap_err().to_string(),
+        "case.toml: walls[1].edge_b: rectangle edges must be perpendicular (edge_a · edge_b = 0)"
     );
 }
 
@@ -269,13 +275,25 @@ fn periodic_range_is_checked() {
         "periodic.max",
         "must exceed 4 × the largest radius",
     );
-    accepts(TWO_SPHERES, |r| {
-        r.periodic = Some(RawPeriodic {
-            axis: RawAxis::Z,
-            min: -2.1e-4,
-            max: 2.1e-4,
-        })
-    });
+    // Over 4 radii, but not over twice the neighbour cut-off (2 × (the
+    // largest diameter + the skin of 0.1 of it) = 4.4 radii).
+    let period = |half: f64| {
+        move |r: &mut RawCase| {
+            r.periodic = Some(RawPeriodic {
+                axis: RawAxis::Z,
+                min: -half,
+                max: half,
+            })
+        }
+    };
+    let mut r = raw(TWO_SPHERES);
+    period(2.1e-4)(&mut r);
+    assert_eq!(
+        validate(&r, file()).unwrap_err().to_string(),
+        "case.toml: periodic.max: the period (4.2000e-4 m) must exceed twice the neighbour \
+         cut-off, i.e. > 4.4000e-4 m"
+    );
+    accepts(TWO_SPHERES, period(2.3e-4));
 }
 
 // -- overlaps ----------------------------------------------------------------
