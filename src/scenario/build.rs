@@ -4,7 +4,7 @@
 use super::generate::{Packer, Region, lattice};
 use super::generated::{self, GenerationKey};
 use super::layout::{Layout, MARGIN};
-use super::schema::{FillingMode, Layout as MixLayout, Scenario, ScenarioDimension};
+use super::schema::{FillingMode, MixtureLayout, Scenario, ScenarioDimension};
 use crate::case::validate::fmt_f64;
 use crate::case::{
     Aabb, Case, CaseError, Damping, Dimension, GasBoundary, GasSpec, Material, OutputSpec,
@@ -225,7 +225,10 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
     }
     let two_species = matches!(
         s.mixture.layout,
-        MixLayout::Ordered | MixLayout::BiColumn | MixLayout::BiLayerHl | MixLayout::BiLayerLh
+        MixtureLayout::Ordered
+            | MixtureLayout::BiColumn
+            | MixtureLayout::BiLayerHl
+            | MixtureLayout::BiLayerLh
     );
     if two_species && s.powder.len() != 2 {
         return Err(c.err(
@@ -425,7 +428,7 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
         let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
         let mut packer = Packer::new(rmax, three_d, period_z, &full);
         match s.mixture.layout {
-            MixLayout::Random => {
+            MixtureLayout::Random => {
                 for (k, ds) in diameters.iter().enumerate() {
                     let mut radii: Vec<f64> = ds.iter().map(|d| 0.5 * d).collect();
                     radii.shuffle(&mut rng);
@@ -435,7 +438,7 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
                         .map_err(fill_err)?;
                 }
             }
-            MixLayout::BiColumn => {
+            MixtureLayout::BiColumn => {
                 for (k, ds) in diameters.iter().enumerate() {
                     let mut r = full;
                     if k == 0 {
@@ -449,13 +452,13 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
                         .map_err(fill_err)?;
                 }
             }
-            MixLayout::BiLayerHl | MixLayout::BiLayerLh => {
+            MixtureLayout::BiLayerHl | MixtureLayout::BiLayerLh => {
                 let heavy = if s.powder[0].density >= s.powder[1].density {
                     0
                 } else {
                     1
                 };
-                let top = if s.mixture.layout == MixLayout::BiLayerHl {
+                let top = if s.mixture.layout == MixtureLayout::BiLayerHl {
                     heavy
                 } else {
                     1 - heavy
@@ -481,7 +484,7 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
                         .map_err(fill_err)?;
                 }
             }
-            MixLayout::Ordered => {
+            MixtureLayout::Ordered => {
                 let r = rmax;
                 let pitch = 2.0 * r * 1.02;
                 let n = counts[0] + counts[1];
@@ -553,7 +556,7 @@ pub fn build(s: &Scenario, file: &Path) -> Result<Case, CaseError> {
         s.shoe.velocity,
         punch,
         shutter,
-        s.mixture.layout == MixLayout::BiColumn,
+        s.mixture.layout == MixtureLayout::BiColumn,
     );
     let mut walls: Vec<WallSpec> = frame
         .iter()

@@ -8,7 +8,7 @@
 //! seconds once instead of once per run.
 
 use super::generate::{Placed, Region};
-use super::schema::Layout;
+use super::schema::MixtureLayout;
 use sha2::{Digest, Sha256};
 use std::sync::Mutex;
 
@@ -27,7 +27,7 @@ impl GenerationKey {
         region: &Region,
         three_d: bool,
         period_z: Option<f64>,
-        layout: Layout,
+        layout: MixtureLayout,
         densities: &[f64],
         counts: &[usize],
         shoe_height: f64,

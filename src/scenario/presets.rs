@@ -226,7 +226,7 @@ pub fn all() -> Vec<ScenarioPreset> {
         );
     }
     // C. Binary density mixtures, reference deck geometry.
-    let deck = |layout: Layout, heavy: f64, light: f64, velocity: f64| {
+    let deck = |layout: MixtureLayout, heavy: f64, light: f64, velocity: f64| {
         let mut l = mono("light", 130e-6, light);
         let mut h = mono("heavy", 130e-6, heavy);
         l.count = Some(3000);
@@ -247,24 +247,24 @@ pub fn all() -> Vec<ScenarioPreset> {
         s.air.cell_size = Some(5e-4);
         s
     };
-    push("bi-column-2d".into(), "C bi-column binary density mixture (light left, heavy right, temporary wall), 400/7800 kg/m³, stationary shoe".into(), deck(Layout::BiColumn, 7800.0, 400.0, 0.0));
+    push("bi-column-2d".into(), "C bi-column binary density mixture (light left, heavy right, temporary wall), 400/7800 kg/m³, stationary shoe".into(), deck(MixtureLayout::BiColumn, 7800.0, 400.0, 0.0));
     push(
         "bi-layer-hl-2d".into(),
         "C bi-layer mixture, heavy on top (HL), 400/7800 kg/m³, stationary shoe".into(),
-        deck(Layout::BiLayerHl, 7800.0, 400.0, 0.0),
+        deck(MixtureLayout::BiLayerHl, 7800.0, 400.0, 0.0),
     );
     push(
         "bi-layer-lh-2d".into(),
         "C bi-layer mixture, light on top (LH), 400/7800 kg/m³, stationary shoe".into(),
-        deck(Layout::BiLayerLh, 7800.0, 400.0, 0.0),
+        deck(MixtureLayout::BiLayerLh, 7800.0, 400.0, 0.0),
     );
     push(
         "random-mixture-2d".into(),
         "C random binary density mixture 400/7800 kg/m³, moving shoe 70 mm/s (reference deck)"
             .into(),
-        deck(Layout::Random, 7800.0, 400.0, 0.07),
+        deck(MixtureLayout::Random, 7800.0, 400.0, 0.07),
     );
-    push("ordered-mixture-2d".into(), "C ordered (alternating lattice) binary density mixture 400/7800 kg/m³, moving shoe 70 mm/s".into(), deck(Layout::Ordered, 7800.0, 400.0, 0.07));
+    push("ordered-mixture-2d".into(), "C ordered (alternating lattice) binary density mixture 400/7800 kg/m³, moving shoe 70 mm/s".into(), deck(MixtureLayout::Ordered, 7800.0, 400.0, 0.07));
     // D. Suction filling.
     for vp in [0.1, 0.276] {
         let mut s = base(

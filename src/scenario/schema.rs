@@ -191,7 +191,7 @@ fn mu() -> f64 {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum Layout {
+pub enum MixtureLayout {
     /// Species generated in turn in the same region (the later fill the
     /// voids of the earlier).
     #[default]
@@ -211,7 +211,7 @@ pub enum Layout {
 #[serde(deny_unknown_fields)]
 pub struct Mixture {
     #[serde(default)]
-    pub layout: Layout,
+    pub layout: MixtureLayout,
     /// Horizontal colour bands given to the settled bed.
     #[serde(default = "bands")]
     pub bands: u32,
@@ -224,7 +224,7 @@ fn bands() -> u32 {
 impl Default for Mixture {
     fn default() -> Self {
         Mixture {
-            layout: Layout::Random,
+            layout: MixtureLayout::Random,
             bands: bands(),
         }
     }
