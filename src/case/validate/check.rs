@@ -132,6 +132,25 @@ impl Checker<'_> {
         }
     }
 
+    /// Finite and > 0, in the words of the scenario level.
+    pub(super) fn finite_positive(&self, field: &str, v: f64) -> Checked<f64> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.bad(field, v, "must be a finite number > 0"))
+        }
+    }
+
+    /// Finite and >= 0, in the words of the scenario level; `unit` says
+    /// what the number measures.
+    pub(super) fn finite_non_negative(&self, field: &str, v: f64, unit: &str) -> Checked<f64> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.bad(field, v, format!("must be a finite number >= 0 ({unit})")))
+        }
+    }
+
     pub(super) fn vec3(&self, field: impl fmt::Display + Copy, v: RawVec3) -> Checked<DVec3> {
         if v.iter().all(|c| c.is_finite()) {
             Ok(DVec3::from_array(v))

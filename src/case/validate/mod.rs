@@ -20,7 +20,8 @@
 //! formatting of messages and files; [`materials`], [`walls`],
 //! [`particles`] (with the periodic range and the start-overlap search),
 //! [`gas`] (grid, faces, blocked boxes, punch, die box), [`output`] and
-//! [`stages`] (settling and early stop) check their tables; [`syntax`]
+//! [`stages`] (settling and early stop) check their tables; [`scenario`]
+//! checks a scenario-level file before it is built; [`syntax`]
 //! locates TOML-level errors; [`write`] is the resolved-case writer.
 
 mod check;
@@ -28,6 +29,7 @@ mod gas;
 mod materials;
 mod output;
 mod particles;
+mod scenario;
 mod stages;
 mod syntax;
 mod walls;
@@ -41,6 +43,7 @@ use std::fmt::{self, Write as _};
 use std::path::{Path, PathBuf};
 
 pub(crate) use check::fmt_f64;
+pub use scenario::validate_scenario;
 pub(crate) use syntax::syntax_error;
 
 /// Overlap tolerated at the start, as a fraction of the smaller radius
@@ -100,6 +103,23 @@ impl CaseError {
             CaseError::Io { file, .. }
             | CaseError::Syntax { file, .. }
             | CaseError::Invalid { file, .. } => file,
+        }
+    }
+
+    /// An `Invalid` error at `field` of `file`, with the float to blame
+    /// where there is one: for what only building a case finds out (a
+    /// generated bed that does not fit its shoe).
+    pub fn invalid(
+        file: &Path,
+        field: &str,
+        value: Option<f64>,
+        message: impl Into<String>,
+    ) -> Self {
+        CaseError::Invalid {
+            file: file.to_path_buf(),
+            field: field.to_string(),
+            value: value.map(fmt_f64),
+            message: message.into(),
         }
     }
 
