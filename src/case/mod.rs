@@ -7,12 +7,14 @@
 //! allowed range in each error. Nothing downstream ever sees an unchecked
 //! value.
 
+pub mod notes;
 pub mod raw;
 pub mod reference;
 pub mod validate;
 
 use glam::DVec3;
 
+pub use notes::CaseNotes;
 pub use validate::{CaseError, load_case, parse_case};
 
 /// Spatial dimension of the model.

@@ -8,9 +8,13 @@
 //!
 //! - [`deck`]: the command decks (lexer and parser, with line numbers);
 //! - [`flowdata`]: the two-column gas table;
-//! - [`convert`]: decks → case text (materials by type, walls in
-//!   definition order, random generation, the settling stage before
-//!   `save`, the filling stage after `restart`, the gas grid and die).
+//! - [`convert`]: what the decks' commands set up and when they run
+//!   (`save`, `restart`, `gas`, cycles);
+//! - `emit`: that set-up as a typed case with a note at every value
+//!   (materials by type, walls in definition order, random generation, the
+//!   settling stage before `save`, the filling stage after `restart`),
+//!   written by the resolved-case writer with the notes as comments;
+//! - `gas`: the gas table as the case's gas grid, die and punch.
 //!
 //! Every command and option is mapped explicitly; one whose meaning is not
 //! known is an [`ImportError`] naming file, line and command (exit code 2,
@@ -27,7 +31,9 @@
 
 pub mod convert;
 pub mod deck;
+mod emit;
 pub mod flowdata;
+mod gas;
 
 use crate::case::CaseError;
 use std::path::{Path, PathBuf};
