@@ -85,18 +85,36 @@ pub fn find(name: &str) -> Option<Scenario> {
 
 /// Every built-in scenario.
 pub fn all() -> Vec<ScenarioPreset> {
-    let mut out = vec![];
-    let mut push = |name: String, summary: String, s: Scenario| {
+    let mut presets = Presets(vec![]);
+    stationary(&mut presets);
+    moving(&mut presets);
+    density_mixtures(&mut presets);
+    suction(&mut presets);
+    three_d(&mut presets);
+    size_mixture(&mut presets);
+    presets.0
+}
+
+/// The presets collected so far.
+struct Presets(Vec<ScenarioPreset>);
+
+impl Presets {
+    /// `s` twice: in vacuum and in air.
+    fn push(&mut self, name: String, summary: String, s: Scenario) {
         for air in [false, true] {
             let medium = if air { "air" } else { "vacuum" };
-            out.push(ScenarioPreset {
+            self.0.push(ScenarioPreset {
                 name: format!("{name}-{medium}"),
                 summary: format!("{summary}, in {medium}"),
                 scenario: with_air(s.clone(), air),
             });
         }
-    };
-    // A. Stationary shoe, gravity filling, 2-D, monodisperse.
+    }
+}
+
+/// A. Stationary shoe, gravity filling, 2-D: monodisperse sizes and
+/// densities, the default case's fill, polydisperse and cohesive powders.
+fn stationary(presets: &mut Presets) {
     for (die, ds) in [
         (2e-3, &[25e-6, 40e-6, 50e-6, 60e-6][..]),
         (7e-3, &[90e-6, 130e-6, 180e-6, 260e-6, 340e-6, 430e-6][..]),
@@ -111,7 +129,7 @@ pub fn all() -> Vec<ScenarioPreset> {
                 die,
                 vec![mono("mcc", d, 1500.0)],
             );
-            push(
+            presets.push(
                 format!("stationary-2d-{}", um(d)),
                 format!(
                     "A stationary shoe with shutter, 2-D, {} µm, 1500 kg/m³, die {} mm",
@@ -124,7 +142,7 @@ pub fn all() -> Vec<ScenarioPreset> {
     }
     // The default case's fill (src/presets.rs): family A scaled to a
     // 5 mm die, so that vacuum and air both finish in a few minutes.
-    push(
+    presets.push(
         "stationary-2d-260um-die5mm".into(),
         "A stationary shoe with shutter, 2-D, 260 µm, 1500 kg/m³, die 5 mm, shoe 10 mm (the default case)".into(),
         base(
@@ -147,7 +165,7 @@ pub fn all() -> Vec<ScenarioPreset> {
             7e-3,
             vec![mono("mcc", 130e-6, rho)],
         );
-        push(
+        presets.push(
             format!("stationary-2d-130um-rho{rho}"),
             format!("A stationary shoe, 2-D, 130 µm, density {rho} kg/m³, die 7 mm"),
             s,
@@ -172,7 +190,7 @@ pub fn all() -> Vec<ScenarioPreset> {
             7e-3,
             vec![p],
         );
-        push(
+        presets.push(
             format!("stationary-2d-polydisperse-{}", um(mean)),
             format!(
                 "A stationary shoe, polydisperse normal distribution, 9 fractions, mean {} µm",
@@ -193,13 +211,16 @@ pub fn all() -> Vec<ScenarioPreset> {
             2e-3,
             vec![p],
         );
-        push(
+        presets.push(
             "stationary-2d-cohesive-50um".into(),
             "A stationary shoe, cohesive 50 µm powder (pull-off force 4 particle weights)".into(),
             s,
         );
     }
-    // B. Moving shoe.
+}
+
+/// B. Moving shoe.
+fn moving(presets: &mut Presets) {
     for (case, d, rho, depth, bed) in [
         (1, 90e-6, 1500.0, 8e-3, 6e-3),
         (2, 340e-6, 3000.0, 8e-3, 6e-3),
@@ -215,7 +236,7 @@ pub fn all() -> Vec<ScenarioPreset> {
             vec![mono("mcc", d, rho)],
         );
         s.shoe.velocity = 0.1;
-        push(
+        presets.push(
             format!("moving-2d-case{case}-{}", um(d)),
             format!(
                 "B moving shoe at 100 mm/s (sweep shoe.velocity), case {case}: {} µm, {rho} kg/m³, die 4 × {} mm",
@@ -225,7 +246,10 @@ pub fn all() -> Vec<ScenarioPreset> {
             s,
         );
     }
-    // C. Binary density mixtures, reference deck geometry.
+}
+
+/// C. Binary density mixtures, reference deck geometry.
+fn density_mixtures(presets: &mut Presets) {
     let deck = |layout: MixtureLayout, heavy: f64, light: f64, velocity: f64| {
         let mut l = mono("light", 130e-6, light);
         let mut h = mono("heavy", 130e-6, heavy);
@@ -247,25 +271,28 @@ pub fn all() -> Vec<ScenarioPreset> {
         s.air.cell_size = Some(5e-4);
         s
     };
-    push("bi-column-2d".into(), "C bi-column binary density mixture (light left, heavy right, temporary wall), 400/7800 kg/m³, stationary shoe".into(), deck(MixtureLayout::BiColumn, 7800.0, 400.0, 0.0));
-    push(
+    presets.push("bi-column-2d".into(), "C bi-column binary density mixture (light left, heavy right, temporary wall), 400/7800 kg/m³, stationary shoe".into(), deck(MixtureLayout::BiColumn, 7800.0, 400.0, 0.0));
+    presets.push(
         "bi-layer-hl-2d".into(),
         "C bi-layer mixture, heavy on top (HL), 400/7800 kg/m³, stationary shoe".into(),
         deck(MixtureLayout::BiLayerHl, 7800.0, 400.0, 0.0),
     );
-    push(
+    presets.push(
         "bi-layer-lh-2d".into(),
         "C bi-layer mixture, light on top (LH), 400/7800 kg/m³, stationary shoe".into(),
         deck(MixtureLayout::BiLayerLh, 7800.0, 400.0, 0.0),
     );
-    push(
+    presets.push(
         "random-mixture-2d".into(),
         "C random binary density mixture 400/7800 kg/m³, moving shoe 70 mm/s (reference deck)"
             .into(),
         deck(MixtureLayout::Random, 7800.0, 400.0, 0.07),
     );
-    push("ordered-mixture-2d".into(), "C ordered (alternating lattice) binary density mixture 400/7800 kg/m³, moving shoe 70 mm/s".into(), deck(MixtureLayout::Ordered, 7800.0, 400.0, 0.07));
-    // D. Suction filling.
+    presets.push("ordered-mixture-2d".into(), "C ordered (alternating lattice) binary density mixture 400/7800 kg/m³, moving shoe 70 mm/s".into(), deck(MixtureLayout::Ordered, 7800.0, 400.0, 0.07));
+}
+
+/// D. Suction filling.
+fn suction(presets: &mut Presets) {
     for vp in [0.1, 0.276] {
         let mut s = base(
             "D suction filling",
@@ -278,7 +305,7 @@ pub fn all() -> Vec<ScenarioPreset> {
         );
         s.filling.mode = FillingMode::Suction;
         s.filling.punch_velocity = Some(vp);
-        push(
+        presets.push(
             format!("suction-2d-50um-vp{}", (vp * 1e3).round()),
             format!(
                 "D suction filling, stationary shoe, punch {} mm/s, 50 µm, die 2 × 4 mm",
@@ -287,7 +314,10 @@ pub fn all() -> Vec<ScenarioPreset> {
             s,
         );
     }
-    // E. 3-D models.
+}
+
+/// E. 3-D models (thin slice and full 3-D).
+fn three_d(presets: &mut Presets) {
     for (dim, t, label) in [
         (ScenarioDimension::ThinSlice, 1.5e-3, "thin-slice"),
         (ScenarioDimension::Three, 3e-3, "3d"),
@@ -303,7 +333,7 @@ pub fn all() -> Vec<ScenarioPreset> {
         );
         s.thickness = Some(t);
         s.air.cell_size = Some(5e-4);
-        push(
+        presets.push(
             format!("{label}-130um"),
             format!(
                 "E {label} model (t = {} mm), 130 µm, die 7 mm, stationary shoe",
@@ -312,7 +342,10 @@ pub fn all() -> Vec<ScenarioPreset> {
             s,
         );
     }
-    // F. Binary size mixture, thin slice.
+}
+
+/// F. Binary size mixture, thin slice.
+fn size_mixture(presets: &mut Presets) {
     {
         let mut coarse = mono("coarse", 360e-6, 1500.0);
         let mut fine = mono("fine", 90e-6, 1500.0);
@@ -330,13 +363,12 @@ pub fn all() -> Vec<ScenarioPreset> {
         s.thickness = Some(1.4e-3);
         s.air.cell_size = Some(7e-4);
         s.shoe.velocity = 0.07;
-        push(
+        presets.push(
             "size-mixture-thin-slice".into(),
             "F binary size mixture 360/90 µm, fines 10 % by mass, thin slice 1.4 mm, moving shoe 70 mm/s".into(),
             s,
         );
     }
-    out
 }
 
 #[cfg(test)]
