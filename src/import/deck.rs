@@ -291,52 +291,12 @@ fn parse_command(keyword: &str, args: &[String]) -> Result<Cmd, String> {
         });
     }
     match keyword {
-        "start" => {
-            let usage = "start X Y Z n1 n2 n3 [log]";
-            let log = args.len() == 7 && args[6].eq_ignore_ascii_case("log");
-            if !(args.len() == 6 || log) {
-                if args.len() == 7 {
-                    return Err(format!(
-                        "unknown option '{}' (only `log` is known); usage: {usage}",
-                        args[6]
-                    ));
-                }
-                count(args, 6, usage)?;
-            }
-            let extents = nums::<3>(args, usage)?;
-            for a in &args[3..6] {
-                int(a, "array limit", usage)?;
-            }
-            Ok(Cmd::Start { extents, log })
-        }
+        "start" => parse_start(args),
         "2-d" => {
             count(args, 0, "2-D")?;
             Ok(Cmd::TwoD)
         }
-        "damp" => {
-            let usage = "damp BETA 0.5 1 0 F (F = 1 particle-particle, 0 particle-wall)";
-            count(args, 5, usage)?;
-            let [beta, a, b, c, f] = nums::<5>(args, usage)?;
-            if (a, b, c) != (0.5, 1.0, 0.0) {
-                return Err(format!(
-                    "options a b c = {a} {b} {c}: only 0.5 1 0 (the values of the reference \
-                     decks) have a known meaning"
-                ));
-            }
-            let particle_particle = match f {
-                1.0 => true,
-                0.0 => false,
-                _ => {
-                    return Err(format!(
-                        "last flag {f}: must be 1 (particle-particle) or 0 (particle-wall)"
-                    ));
-                }
-            };
-            Ok(Cmd::Damp {
-                beta,
-                particle_particle,
-            })
-        }
+        "damp" => parse_damp(args),
         "grav" => {
             let usage = "grav GX GY GZ";
             count(args, 3, usage)?;
@@ -352,35 +312,8 @@ fn parse_command(keyword: &str, args: &[String]) -> Result<Cmd, String> {
             }
             Ok(Cmd::Dwall(groups))
         }
-        "awall" => {
-            let usage = "awall N fp(x1 y1 z1 x2 y2 z2) vel(vx vy vz) mat(M)";
-            let Some(first) = args.first() else {
-                return Err(format!("missing wall number; usage: {usage}"));
-            };
-            let number = int(first, "wall number", usage)? as usize;
-            let groups = wall_groups(&args[1..])?;
-            if groups == WallGroups::default() {
-                return Err(format!("nothing to alter; usage: {usage}"));
-            }
-            Ok(Cmd::Awall { number, groups })
-        }
-        "agglom" => {
-            let usage = "agglom cub K x0 x1 y0 y1 z0 z1";
-            count(args, 8, usage)?;
-            if !args[0].eq_ignore_ascii_case("cub") {
-                return Err(format!(
-                    "region shape '{}': only `cub` (a box) is known",
-                    args[0]
-                ));
-            }
-            let region = int(&args[1], "region", usage)? as u32;
-            let [x0, x1, y0, y1, z0, z1] = nums::<6>(&args[2..], usage)?;
-            Ok(Cmd::Agglom {
-                region,
-                min: [x0, y0, z0],
-                max: [x1, y1, z1],
-            })
-        }
+        "awall" => parse_awall(args),
+        "agglom" => parse_agglom(args),
         "rgenerate" => {
             let usage = "rgenerate N TYPE REGION SEED";
             count(args, 4, usage)?;
@@ -395,20 +328,7 @@ fn parse_command(keyword: &str, args: &[String]) -> Result<Cmd, String> {
             count(args, 1, "frac F")?;
             Ok(Cmd::Frac(nums::<1>(args, "frac F")?[0]))
         }
-        "anim" => {
-            let usage = "anim on N | anim off";
-            match args.first().map(|a| a.to_ascii_lowercase()).as_deref() {
-                Some("on") => {
-                    count(args, 2, usage)?;
-                    Ok(Cmd::Anim(Some(int(&args[1], "frame interval", usage)?)))
-                }
-                Some("off") => {
-                    count(args, 1, usage)?;
-                    Ok(Cmd::Anim(None))
-                }
-                _ => Err(format!("usage: {usage}")),
-            }
-        }
+        "anim" => parse_anim(args),
         "layers" => {
             count(args, 1, "layers N")?;
             Ok(Cmd::Layers(int(&args[0], "layers", "layers N")?))
@@ -419,21 +339,7 @@ fn parse_command(keyword: &str, args: &[String]) -> Result<Cmd, String> {
             count(args, 1, "cyc N")?;
             Ok(Cmd::Cyc(int(&args[0], "cycles", "cyc N")?))
         }
-        "pri" => {
-            for a in args {
-                if !PRINT_WORDS.iter().any(|(w, _)| a.eq_ignore_ascii_case(w)) {
-                    return Err(format!(
-                        "unknown option '{a}'; known: {}",
-                        PRINT_WORDS
-                            .iter()
-                            .map(|(w, m)| format!("{w} ({m})"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ));
-                }
-            }
-            Ok(Cmd::Pri(args.to_vec()))
-        }
+        "pri" => parse_pri(args),
         "save" => {
             count(args, 1, "save NAME")?;
             Ok(Cmd::Save(args[0].clone()))
@@ -452,6 +358,118 @@ fn parse_command(keyword: &str, args: &[String]) -> Result<Cmd, String> {
              restart gas stop)"
         )),
     }
+}
+
+/// `start X Y Z n1 n2 n3 [log]`.
+fn parse_start(args: &[String]) -> Result<Cmd, String> {
+    let usage = "start X Y Z n1 n2 n3 [log]";
+    let log = args.len() == 7 && args[6].eq_ignore_ascii_case("log");
+    if !(args.len() == 6 || log) {
+        if args.len() == 7 {
+            return Err(format!(
+                "unknown option '{}' (only `log` is known); usage: {usage}",
+                args[6]
+            ));
+        }
+        count(args, 6, usage)?;
+    }
+    let extents = nums::<3>(args, usage)?;
+    for a in &args[3..6] {
+        int(a, "array limit", usage)?;
+    }
+    Ok(Cmd::Start { extents, log })
+}
+
+/// `damp BETA 0.5 1 0 F`.
+fn parse_damp(args: &[String]) -> Result<Cmd, String> {
+    let usage = "damp BETA 0.5 1 0 F (F = 1 particle-particle, 0 particle-wall)";
+    count(args, 5, usage)?;
+    let [beta, a, b, c, f] = nums::<5>(args, usage)?;
+    if (a, b, c) != (0.5, 1.0, 0.0) {
+        return Err(format!(
+            "options a b c = {a} {b} {c}: only 0.5 1 0 (the values of the reference \
+             decks) have a known meaning"
+        ));
+    }
+    let particle_particle = match f {
+        1.0 => true,
+        0.0 => false,
+        _ => {
+            return Err(format!(
+                "last flag {f}: must be 1 (particle-particle) or 0 (particle-wall)"
+            ));
+        }
+    };
+    Ok(Cmd::Damp {
+        beta,
+        particle_particle,
+    })
+}
+
+/// `awall N fp(..) vel(..) mat(..)`, at least one group.
+fn parse_awall(args: &[String]) -> Result<Cmd, String> {
+    let usage = "awall N fp(x1 y1 z1 x2 y2 z2) vel(vx vy vz) mat(M)";
+    let Some(first) = args.first() else {
+        return Err(format!("missing wall number; usage: {usage}"));
+    };
+    let number = int(first, "wall number", usage)? as usize;
+    let groups = wall_groups(&args[1..])?;
+    if groups == WallGroups::default() {
+        return Err(format!("nothing to alter; usage: {usage}"));
+    }
+    Ok(Cmd::Awall { number, groups })
+}
+
+/// `agglom cub K x0 x1 y0 y1 z0 z1`.
+fn parse_agglom(args: &[String]) -> Result<Cmd, String> {
+    let usage = "agglom cub K x0 x1 y0 y1 z0 z1";
+    count(args, 8, usage)?;
+    if !args[0].eq_ignore_ascii_case("cub") {
+        return Err(format!(
+            "region shape '{}': only `cub` (a box) is known",
+            args[0]
+        ));
+    }
+    let region = int(&args[1], "region", usage)? as u32;
+    let [x0, x1, y0, y1, z0, z1] = nums::<6>(&args[2..], usage)?;
+    Ok(Cmd::Agglom {
+        region,
+        min: [x0, y0, z0],
+        max: [x1, y1, z1],
+    })
+}
+
+/// `anim on N` or `anim off`.
+fn parse_anim(args: &[String]) -> Result<Cmd, String> {
+    let usage = "anim on N | anim off";
+    match args.first().map(|a| a.to_ascii_lowercase()).as_deref() {
+        Some("on") => {
+            count(args, 2, usage)?;
+            Ok(Cmd::Anim(Some(int(&args[1], "frame interval", usage)?)))
+        }
+        Some("off") => {
+            count(args, 1, usage)?;
+            Ok(Cmd::Anim(None))
+        }
+        _ => Err(format!("usage: {usage}")),
+    }
+}
+
+/// `pri WORD..`, each a known print option.
+fn parse_pri(args: &[String]) -> Result<Cmd, String> {
+    for a in args {
+        if !PRINT_WORDS.iter().any(|(w, _)| a.eq_ignore_ascii_case(w)) {
+            return Err(format!(
+                "unknown option '{a}'; known: {}",
+                PRINT_WORDS
+                    .iter()
+                    .map(|(w, m)| format!("{w} ({m})"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+    }
+    Ok(Cmd::Pri(args.to_vec()))
 }
 
 /// The `fp(..)`, `vel(..)`, `mat(..)` groups of a wall command.

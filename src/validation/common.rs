@@ -193,8 +193,8 @@ pub(crate) struct Sim<D: Dim> {
 }
 
 impl<D: Dim> Sim<D> {
-    /// Panics on a set-up error: the validation cases are built in code, so
-    /// an invalid one is a bug here, not bad input.
+    /// The validation cases are built in code and valid by construction
+    /// (the world checks nothing).
     pub fn new(case: &Case) -> Self {
         Sim {
             world: World::from_case(case),
