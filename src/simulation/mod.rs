@@ -27,7 +27,7 @@ pub use settling::{RUN_RECORD, RunRecord, SettleReport, Stage};
 use crate::case::{Case, CaseError, Dimension, load_case};
 use crate::dem::dim::{Dim, Dim2, Dim3};
 use crate::dem::step::Stepper;
-use crate::dem::world::{SetupError, StepError, World};
+use crate::dem::world::{StepError, World};
 use crate::output::atomic::write_atomic;
 use crate::output::checkpoint::{self, AnyWorld, Checkpoint, FORMAT_VERSION};
 use crate::output::manifest::{Manifest, Session, now_rfc3339};
@@ -90,8 +90,6 @@ pub enum RunOutcome {
 pub enum RunError {
     #[error(transparent)]
     Case(#[from] CaseError),
-    #[error("{file}: {0}", file = .1.display())]
-    Setup(SetupError, PathBuf),
     #[error("{0}: the output directory exists; pass --force to replace it")]
     Exists(PathBuf),
     #[error("{0}: not a diefill run directory (no manifest.json); refusing to replace it")]
@@ -115,7 +113,6 @@ impl RunError {
     pub fn exit_code(&self) -> i32 {
         match self {
             RunError::Case(_)
-            | RunError::Setup(..)
             | RunError::Exists(_)
             | RunError::NotARunDir(_)
             | RunError::Resume(..) => 2,
@@ -167,18 +164,11 @@ pub fn bed_key(case: &Case) -> String {
     hash_text(&format!("diefill-bed-v{FORMAT_VERSION}\n{}", c.to_toml()))
 }
 
-/// Run `case` (whose source file is `file`) into `opts.out`.
-pub fn run(case: &Case, file: &Path, opts: &RunOptions) -> Result<RunOutcome, RunError> {
-    // Build the world first: set-up errors must leave nothing written.
+/// Run `case` (valid, as every `Case` is) into `opts.out`.
+pub fn run(case: &Case, opts: &RunOptions) -> Result<RunOutcome, RunError> {
     match case.dimension {
-        Dimension::Two => {
-            let w = World::<Dim2>::from_case(case).map_err(|e| RunError::Setup(e, file.into()))?;
-            start(w, case, opts)
-        }
-        Dimension::Three => {
-            let w = World::<Dim3>::from_case(case).map_err(|e| RunError::Setup(e, file.into()))?;
-            start(w, case, opts)
-        }
+        Dimension::Two => start(World::<Dim2>::from_case(case), case, opts),
+        Dimension::Three => start(World::<Dim3>::from_case(case), case, opts),
     }
 }
 

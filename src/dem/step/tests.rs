@@ -238,7 +238,7 @@ fn pair_stage_histories_match_evaluate_with_an_adhesive_material() {
         }
     }
     let bench = cfg.world::<Dim3>().unwrap();
-    let mut w = World::<Dim3>::from_case(&case).unwrap();
+    let mut w = World::<Dim3>::from_case(&case);
     (w.dt, w.neighbours.skin) = (bench.dt, bench.neighbours.skin);
     let mut stepper = Stepper::new();
     stepper.set_band_pairs(TASK_PAIRS);
