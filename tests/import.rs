@@ -1,6 +1,6 @@
 //! `diefill import` and `diefill run DECK`: the reference decks of the
 //! original program (tests/decks, copied from the reference study's
-//! example decks) against the geometry of scenarios.md §C, shortened runs
+//! example decks) against the geometry of docs/spec/scenarios.md §C, shortened runs
 //! of the imported case, and the errors of malformed decks.
 
 use diefill::case::{Case, GasSpec, WallShape, parse_case};
@@ -30,7 +30,7 @@ fn imported() -> Case {
     parse_case(&text, Path::new("case.toml")).unwrap()
 }
 
-/// scenarios.md §C, "Reference deck geometry": the eleven walls in deck
+/// docs/spec/scenarios.md §C, "Reference deck geometry": the eleven walls in deck
 /// order (die left, right, floor; platforms; covers; lid; shoe left, right,
 /// top), as segments (x1, y1) – (x2, y2).
 const DECK_WALLS: [([f64; 2], [f64; 2]); 11] = [
@@ -74,7 +74,7 @@ fn blocked(g: &GasSpec, i: usize, j: usize) -> bool {
         .any(|b| x >= b.min.x && x < b.max.x && y >= b.min.y && y < b.max.y && b.min.z <= 0.0)
 }
 
-/// The reference decks import to the geometry of scenarios.md §C: the
+/// The reference decks import to the geometry of docs/spec/scenarios.md §C: the
 /// eleven walls as the particles deck defines them (the settling form;
 /// walls 3, 9–11, which filling.deck alters, as their settling copies
 /// removed at t = 0), 3000 + 3000 particles of 130 µm of types 1 (400
@@ -87,7 +87,7 @@ fn blocked(g: &GasSpec, i: usize, j: usize) -> bool {
 /// same die box. The filling forms follow filling.deck (shoe at −0.07 m/s,
 /// wall 3 a punch at y = 0.0089999 moving at −0.15 m/s) and flowdata
 /// (suction with wall 3 as the punch). Cycles are converted with Δt = frac ×
-/// Rayleigh step of the lightest (smallest-step) particle, physics.md §1.5.
+/// Rayleigh step of the lightest (smallest-step) particle, docs/spec/physics.md §1.5.
 #[test]
 fn reference_decks_import_to_the_geometry_of_scenarios_c() {
     let case = imported();
@@ -275,7 +275,7 @@ fn shortened_imported_run_completes_in_vacuum_and_in_air() {
 }
 
 /// What `diefill import` prints is a case file `diefill check` accepts
-/// (interface.md: import output is accepted by check and run).
+/// (docs/spec/interface.md: import output is accepted by check and run).
 #[test]
 fn import_prints_a_case_that_check_accepts() {
     let tmp = tempfile::tempdir().unwrap();
@@ -299,7 +299,7 @@ fn import_prints_a_case_that_check_accepts() {
     );
 }
 
-/// Malformed decks are input errors (exit code 2, interface.md) with one
+/// Malformed decks are input errors (exit code 2, docs/spec/interface.md) with one
 /// message naming file, line and the command as written, and nothing on
 /// stdout; `run` on such a deck writes no run directory. The cases: a bad
 /// `fp(...)` (five numbers), an unknown wall number in `awall`, a filling

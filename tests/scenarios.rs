@@ -42,7 +42,7 @@ fn moving_shoe_walls_clear_the_platform_by_a_radius() {
     }
 }
 
-/// scenarios.md §C: walls, generation region, counts and types, gas grid
+/// docs/spec/scenarios.md §C: walls, generation region, counts and types, gas grid
 /// (the shoe resting on the platform, `shoe.clearance = 0`, as in the deck).
 #[test]
 fn reference_deck_geometry_is_reproduced_exactly() {
@@ -466,7 +466,7 @@ fn every_preset_builds_and_validates() {
     }
 }
 
-/// physics.md §1.5: results must not depend on the gas step within a
+/// docs/spec/physics.md §1.5: results must not depend on the gas step within a
 /// stated tolerance. A short die fill in air (2-D, 100 µm, die 2 × 1.5 mm,
 /// about 1000 particles) run with the automatic coupling interval n and
 /// with n/2 (one settled bed): the die mass at the end time (about 110

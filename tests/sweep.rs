@@ -267,7 +267,7 @@ fn changed_base_case_and_unknown_paths_are_refused() {
 }
 
 /// The critical-velocity fit is wired to the aggregate: runs whose
-/// summaries follow δ = min(1, (v_c/v_s)^α) exactly (physics.md
+/// summaries follow δ = min(1, (v_c/v_s)^α) exactly (docs/spec/physics.md
 /// Eq. 3.26–3.27; v_c = 0.05 m/s, α = 1.3 in vacuum, v_c = 0.03 m/s,
 /// α = 0.9 in air) give one fit per air setting that recovers v_c and α to
 /// 1e-9 (exact data), written to critical_velocity.csv, results.json and

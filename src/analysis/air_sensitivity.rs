@@ -1,4 +1,4 @@
-//! Air-sensitivity index (physics.md §3, Eq. 3.21, 4.1–4.3):
+//! Air-sensitivity index (docs/spec/physics.md §3, Eq. 3.21, 4.1–4.3):
 //! ξ = Ar·Φ_p with Ar = ρ_a(ρ_s − ρ_a) g d³/η² and Φ_p = ρ_s/ρ_a;
 //! ζ = (ln ξ_c − ln ξ)/ln ξ_c with ξ_c = 9.56e6. ζ ≤ 0: air-inert;
 //! 0 < ζ < 1: air-sensitive.
@@ -39,7 +39,7 @@ pub fn regime(zeta: f64) -> &'static str {
 mod tests {
     use super::*;
 
-    /// physics.md §3: d = 130 µm, ρ_s = 400 → ζ ≈ 0.42; ρ_s = 7800 → ζ ≈ 0.05
+    /// docs/spec/physics.md §3: d = 130 µm, ρ_s = 400 → ζ ≈ 0.42; ρ_s = 7800 → ζ ≈ 0.05
     /// (air at 101325 Pa, 293 K, η = 1.8e-5 Pa s). Tolerance ±0.005, the
     /// precision of the quoted values.
     #[test]

@@ -1,4 +1,4 @@
-//! Settled-bed measures and the dimensionless flow rate (physics.md §3).
+//! Settled-bed measures and the dimensionless flow rate (docs/spec/physics.md §3).
 //!
 //! Bulk density ρ_b = (1 − ε) ρ_s is measured in a central window of the
 //! bed (the middle half of its width and height, and of its depth in full
@@ -6,7 +6,7 @@
 //! window edge counts with the fraction of its extent inside along each
 //! axis (exact for cubes, unbiased for spheres; counting whole particles by
 //! their centres would carry an error of order d/L). In 2-D the
-//! bed is a monolayer of spheres of thickness = mean diameter (physics.md
+//! bed is a monolayer of spheres of thickness = mean diameter (docs/spec/physics.md
 //! §1.6): ε = 1 − Σ V_sphere / (A_window d_mean).
 
 use crate::dem::dim::{Dim, Vector};

@@ -1,4 +1,4 @@
-//! Critical shoe velocity (physics.md §3, Eq. 3.26–3.27; scenarios.md §B).
+//! Critical shoe velocity (docs/spec/physics.md §3, Eq. 3.26–3.27; docs/spec/scenarios.md §B).
 //!
 //! Above the critical velocity v_c the fill ratio falls as a power of the
 //! shoe velocity, δ = (v_c/v_s)^α. Taking logarithms,

@@ -1,7 +1,7 @@
 //! Die contents and the fill time.
 //!
 //! A particle is in the die when its centre lies in the die box
-//! (scenarios.md: below the die opening level and between the die walls);
+//! (docs/spec/scenarios.md: below the die opening level and between the die walls);
 //! in 2-D the z extent of the box is ignored.
 
 use crate::case::Aabb;

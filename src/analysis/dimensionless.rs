@@ -1,4 +1,4 @@
-//! Dimensionless groups of the analysis (physics.md §3, Eq. 3.10–3.11,
+//! Dimensionless groups of the analysis (docs/spec/physics.md §3, Eq. 3.10–3.11,
 //! 3.21, 4.1, 7.1).
 //!
 //! - η* = η / (ρ_b g^½ b0^(3/2)), d_p* = d_p / b0 (Eq. 3.10–3.11): the
@@ -79,7 +79,7 @@ mod tests {
 
     /// ξ = Ar Φ_p built from these functions gives the same ζ as
     /// `air_sensitivity::index` (Eq. 4.3), for the 130 µm, ρ_s = 400 powder
-    /// of physics.md §3 (the reference values themselves are tested there).
+    /// of docs/spec/physics.md §3 (the reference values themselves are tested there).
     #[test]
     fn xi_consistent_with_the_index() {
         let rho_a = air_density();

@@ -1,4 +1,4 @@
-//! Die-filling measures of one run (physics.md §3, Eq. 3.1, 3.8, 3.26).
+//! Die-filling measures of one run (docs/spec/physics.md §3, Eq. 3.1, 3.8, 3.26).
 //!
 //! - Fill time T̄, "the time at which deposition into the die completes":
 //!   `die::fill_time`, the first sample time from which the die mass stays

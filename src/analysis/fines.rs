@@ -1,4 +1,4 @@
-//! Binary size mixtures (scenarios.md §F, the Appendix A definitions).
+//! Binary size mixtures (docs/spec/scenarios.md §F, the Appendix A definitions).
 //!
 //! - Sample fines fraction x_i^s = Δm_i^f / Δm_i, where Δm_i is the mass
 //!   that entered the die during sample interval i and Δm_i^f the fines
@@ -25,7 +25,7 @@ pub fn fines_species(diameters: &[f64]) -> Option<u32> {
     lower_of_two(diameters)
 }
 
-/// x_f^L = 4/(4 + d_c/d_f) (scenarios.md §F).
+/// x_f^L = 4/(4 + d_c/d_f) (docs/spec/scenarios.md §F).
 pub fn limiting_fines_fraction(d_coarse: f64, d_fine: f64) -> f64 {
     4.0 / (4.0 + d_coarse / d_fine)
 }

@@ -1,4 +1,4 @@
-//! Die-filling measures (physics.md §3, scenarios.md measurement lists).
+//! Die-filling measures (docs/spec/physics.md §3, docs/spec/scenarios.md measurement lists).
 //! `report::summarise` is the entry point of the run loop.
 
 pub mod air_sensitivity;

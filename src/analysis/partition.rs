@@ -1,4 +1,4 @@
-//! Rectangular partitions of a bed into equal slabs (scenarios.md §C, §F).
+//! Rectangular partitions of a bed into equal slabs (docs/spec/scenarios.md §C, §F).
 //!
 //! The segregation measures divide a bed into equal columns (along x) and
 //! equal layers (along y): the bed in the shoe into 8 columns and 4 layers,
@@ -35,7 +35,7 @@ pub struct ParticleView {
 
 impl ParticleView {
     /// Solid volume of the sphere (also in 2-D: the monolayer of spheres of
-    /// physics.md §1.6).
+    /// docs/spec/physics.md §1.6).
     pub fn volume(&self) -> f64 {
         4.0 / 3.0 * PI * self.radius.powi(3)
     }
@@ -158,7 +158,7 @@ impl Partition {
     }
 }
 
-/// How the bed in the die is partitioned (scenarios.md §C, §F). The
+/// How the bed in the die is partitioned (docs/spec/scenarios.md §C, §F). The
 /// defaults are the reference study's: 4 columns, 4 layers, 3 layers for a
 /// part-filled die.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

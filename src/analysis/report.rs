@@ -68,7 +68,7 @@ pub fn views_from<D: Dim>(p: &Particles<D>, out: &mut Vec<ParticleView>) {
 }
 
 /// Partitions and sample intervals; the defaults are the reference
-/// study's (scenarios.md §C, §F).
+/// study's (docs/spec/scenarios.md §C, §F).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AnalysisConfig {
     /// Columns of the bed in the shoe (8).
@@ -196,7 +196,7 @@ impl InitialBed {
 }
 
 /// c_i per die cell against the fraction of solid volume discharged into
-/// the die, V/V_total, during filling (scenarios.md §C). The cells are
+/// the die, V/V_total, during filling (docs/spec/scenarios.md §C). The cells are
 /// those of the full die (4 columns over the die depth; 4 layers of a
 /// quarter of the die depth each, top to bottom), fixed while the bed
 /// grows, so early rows have empty (NaN) top layers. V is the solid volume

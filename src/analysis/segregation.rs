@@ -1,4 +1,4 @@
-//! Segregation of binary density mixtures (scenarios.md §C).
+//! Segregation of binary density mixtures (docs/spec/scenarios.md §C).
 //!
 //! - NFLP: number fraction of light particles among the particles in the
 //!   die (centre in the die box, the convention of `die::die_contents`).

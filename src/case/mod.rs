@@ -1,4 +1,4 @@
-//! Case files: the explicit level of `interface.md`.
+//! Case files: the explicit level of `docs/spec/interface.md`.
 //!
 //! Parsing happens in two phases, in the manner of ripgrep's low-level and
 //! high-level arguments: [`raw`] deserialises the TOML text into plain serde
@@ -26,7 +26,7 @@ pub enum Dimension {
     Three,
 }
 
-/// Dashpot coefficients β of physics.md §1.4.
+/// Dashpot coefficients β of docs/spec/physics.md §1.4.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Damping {
     pub particle_particle: f64,
@@ -89,7 +89,7 @@ pub struct ParticleSpec {
     pub band: u32,
 }
 
-/// Settling stage run before t = 0 (scenarios.md "Common procedure",
+/// Settling stage run before t = 0 (docs/spec/scenarios.md "Common procedure",
 /// step 2): every wall held at its t = 0 position, none removed, gas off,
 /// until the mean particle speed is at most `rest_speed` or `max_time` of
 /// settling has passed (reported). Then the clock restarts at t = 0.
@@ -108,7 +108,7 @@ pub struct SettleSpec {
     pub absent_walls: Vec<usize>,
 }
 
-/// Early stop of the filling stage (scenarios.md step 5): once t ≥
+/// Early stop of the filling stage (docs/spec/scenarios.md step 5): once t ≥
 /// `not_before`, stop when the die mass has grown by less than one
 /// particle's mass over the last `window` seconds and the mean speed of the
 /// particles in the die is at most `die_rest_speed`.
@@ -149,7 +149,7 @@ impl Aabb {
     }
 }
 
-/// Gas grid and gas properties (physics.md §2), used by `cfd::GasPhase`.
+/// Gas grid and gas properties (docs/spec/physics.md §2), used by `cfd::GasPhase`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GasSpec {
     pub enabled: bool,

@@ -1,5 +1,5 @@
 //! The case file exactly as written: plain serde structs mirroring the
-//! "Explicit level: fixed schema" of `interface.md`.
+//! "Explicit level: fixed schema" of `docs/spec/interface.md`.
 //!
 //! This is phase one of two. Every struct rejects unknown keys
 //! (`deny_unknown_fields`) so that a misspelt key is an error, not a silently
@@ -110,7 +110,7 @@ pub enum RawDimension {
     Three,
 }
 
-/// `[damping]`: dashpot coefficients β of physics.md §1.4.
+/// `[damping]`: dashpot coefficients β of docs/spec/physics.md §1.4.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawDamping {
@@ -275,7 +275,7 @@ pub enum RawGasBoundary {
     Periodic,
 }
 
-/// `[gas]`: the gas grid and gas properties (physics.md §2).
+/// `[gas]`: the gas grid and gas properties (docs/spec/physics.md §2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawGas {

@@ -358,7 +358,7 @@ pub const SCENARIO: &[Field] = &[
     ),
 ];
 
-/// The explicit level (interface.md, "Explicit level: fixed schema").
+/// The explicit level (docs/spec/interface.md, "Explicit level: fixed schema").
 pub const EXPLICIT: &[Field] = &[
     f(
         "dimension",

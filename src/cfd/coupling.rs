@@ -1,4 +1,4 @@
-//! Two-way coupling of gas and particles (physics.md §2.1, Eq. 2.28–2.35,
+//! Two-way coupling of gas and particles (docs/spec/physics.md §2.1, Eq. 2.28–2.35,
 //! and the back-reaction Eq. 2.38).
 //!
 //! Every particle feels, from the gas of its own cell j,

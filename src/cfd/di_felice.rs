@@ -1,6 +1,6 @@
 //! Fluid drag on a particle in a suspension: Di Felice (1994),
 //! "The voidage function for fluid–particle interaction systems",
-//! Int. J. Multiphase Flow 20, 153–159 — physics.md §2.1, Eq. 2.31–2.35:
+//! Int. J. Multiphase Flow 20, 153–159 — docs/spec/physics.md §2.1, Eq. 2.31–2.35:
 //!
 //! ```text
 //! F_d = ½ C_D ρ_f (π d²/4) ε² |u − v| (u − v) ε^-(χ+1)
@@ -56,7 +56,7 @@ mod tests {
     const RHO: f64 = 1.2;
     const MU: f64 = 1.8e-5;
 
-    /// K w equals the formula of physics.md written out directly, at
+    /// K w equals the formula of docs/spec/physics.md written out directly, at
     /// Re = 0.1, 1, 31.6 and 1000 (relative 1e-12).
     #[test]
     fn matches_the_written_law() {

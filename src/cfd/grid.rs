@@ -1,5 +1,5 @@
 //! The uniform Cartesian gas grid with a one-cell halo, and its cell kinds
-//! (physics.md §2.3).
+//! (docs/spec/physics.md §2.3).
 //!
 //! Cells are cubes of edge `h`. Every active axis (x, y; and z in 3-D)
 //! carries one ghost layer on each side, so every interior cell has all its
@@ -80,7 +80,7 @@ pub struct Grid {
     pub stride: [usize; 3],
     pub periodic: [bool; 3],
     /// Thickness of a 2-D cell (the monolayer thickness = mean particle
-    /// diameter, physics.md §1.6); `h` in 3-D.
+    /// diameter, docs/spec/physics.md §1.6); `h` in 3-D.
     pub depth: f64,
     pub kind: Vec<CellKind>,
     /// Periodic image of each cell (the cell itself unless it is a

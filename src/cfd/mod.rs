@@ -1,5 +1,5 @@
 //! The gas phase: unresolved, local-average compressible air on a uniform
-//! grid, coupled two ways to the particles (physics.md §2).
+//! grid, coupled two ways to the particles (docs/spec/physics.md §2).
 //!
 //! - [`grid`]: cells with a halo, cell kinds (interior, static and moving
 //!   wall, outflow, corner, periodic, inactive), periodic images;
@@ -10,7 +10,7 @@
 //!   drag) and their per-cell back-reaction;
 //! - [`solver`]: one gas step of Eq. 2.36–2.39, semi-implicit in pressure;
 //! - [`pcg`]: the IC(0)-preconditioned conjugate-gradient pressure solve;
-//! - [`punch`]: the layer logic of a suction punch (scenarios.md §D).
+//! - [`punch`]: the layer logic of a suction punch (docs/spec/scenarios.md §D).
 //!
 //! [`GasPhase`] is pure state and lives in the world, so a checkpoint holds
 //! it and a resumed run continues bit for bit. One gas step spans `interval`
@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 /// Universal gas constant used by the reference model, J/(mol K).
 pub const GAS_CONSTANT: f64 = 8.314472;
 
-/// Lower bound of the cell void fraction (physics.md §2.3: ε ∈ (ε_min, 1]).
+/// Lower bound of the cell void fraction (docs/spec/physics.md §2.3: ε ∈ (ε_min, 1]).
 /// A 2-D hexagonal monolayer has ε = 0.395; random dense packings in 3-D
 /// about 0.36; the bound only catches local over-counting next to walls.
 pub const EPS_MIN: f64 = 0.2;

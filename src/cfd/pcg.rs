@@ -4,7 +4,7 @@
 //! strictly diagonally dominant M-matrix with at most six off-diagonal
 //! entries per row (one per face), so it is stored as fixed-width rows and
 //! solved by CG with an incomplete-Cholesky IC(0)
-//! preconditioner (the reference code's choice, physics.md §2.2). Written
+//! preconditioner (the reference code's choice, docs/spec/physics.md §2.2). Written
 //! here rather than taken from a sparse crate because the matrix changes
 //! every gas step (a direct factorisation would be redone each time), the
 //! stencil is fixed-width, and the loops are sequential so the result is

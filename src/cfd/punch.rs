@@ -1,4 +1,4 @@
-//! Suction punch layer logic (scenarios.md §D, physics.md §2.3).
+//! Suction punch layer logic (docs/spec/scenarios.md §D, docs/spec/physics.md §2.3).
 //!
 //! In the punch's columns (cells whose centres lie within the punch face's
 //! x (and z) extent) the layer holding the punch face is a moving no-slip

@@ -1,4 +1,4 @@
-//! One gas step of the local-average equations (physics.md §2.2,
+//! One gas step of the local-average equations (docs/spec/physics.md §2.2,
 //! Eq. 2.36–2.39), semi-implicit in pressure.
 //!
 //! Unknowns: pressure p at cell centres, velocity components on the faces

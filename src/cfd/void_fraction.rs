@@ -1,4 +1,4 @@
-//! Void fraction of each gas cell from the particles (physics.md §1.6,
+//! Void fraction of each gas cell from the particles (docs/spec/physics.md §1.6,
 //! §2.1–2.3).
 //!
 //! ε_c = 1 − Σ V_solid / ΔV_c, bounded to [ε_min, 1]. ΔV_c is h³ in 3-D and

@@ -1,4 +1,4 @@
-//! Command line (interface.md §"Binary and commands"). Thin: parse
+//! Command line (docs/spec/interface.md §"Binary and commands"). Thin: parse
 //! arguments, call the library, map errors to exit codes (0 success, 2
 //! invalid input with nothing written, 1 failure during a run).
 
@@ -123,7 +123,7 @@ enum Command {
         #[arg(long, hide = true)]
         stop_after_steps: Option<u64>,
     },
-    /// Regenerate the reference study's chapters 3–8 (scenarios.md A–F) as built-in sweeps,
+    /// Regenerate the reference study's chapters 3–8 (docs/spec/scenarios.md A–F) as built-in sweeps,
     /// with one report per chapter. Rerun the same command to continue.
     Reproduce {
         /// Chapters: ch3 ch4 ch5 ch6 ch7 ch8, or all (default).

@@ -4,7 +4,7 @@
 //! generic over [`Dim`] and monomorphised twice, in the manner rapier
 //! compiles one source for two dimensions. In 2-D positions are `DVec2` and
 //! spin is a scalar about z; in 3-D positions are `DVec3` and spin a vector.
-//! The contact laws are the sphere laws in both cases (physics.md §1.6).
+//! The contact laws are the sphere laws in both cases (docs/spec/physics.md §1.6).
 
 use glam::{DVec2, DVec3};
 use serde::{Serialize, de::DeserializeOwned};

@@ -1,9 +1,9 @@
 //! Material pair constants, mixed once at set-up (DESIGN.md example 3).
 //!
-//! Per physics.md §1.1–1.4: 1/E* = (1−ν1²)/E1 + (1−ν2²)/E2,
+//! Per docs/spec/physics.md §1.1–1.4: 1/E* = (1−ν1²)/E1 + (1−ν2²)/E2,
 //! 1/G* = (2−ν1)/G1 + (2−ν2)/G2 with G = E/(2(1+ν)); the pair friction is the
 //! smaller of the two materials' values and the pair surface energy the
-//! geometric mean (interface.md). R* and m* depend on the particles and are
+//! geometric mean (docs/spec/interface.md). R* and m* depend on the particles and are
 //! formed per contact.
 
 use crate::case::{Damping, Material};
@@ -94,7 +94,7 @@ mod tests {
         }
     }
 
-    /// Identical materials: E* = E/(2(1−ν²)), G* = G/(2(2−ν)) (physics.md Eq. 2.6, 2.11).
+    /// Identical materials: E* = E/(2(1−ν²)), G* = G/(2(2−ν)) (docs/spec/physics.md Eq. 2.6, 2.11).
     #[test]
     fn identical_materials_mix_to_textbook_values() {
         let m = mat(8.7e9, 0.3);

@@ -1,5 +1,5 @@
 //! Soft-sphere DEM: particles, contact laws, neighbour search, time step
-//! and the stepper (physics.md §1).
+//! and the stepper (docs/spec/physics.md §1).
 //!
 //! The modules form layers; each uses only those of the layers above it
 //! (no import circle):

@@ -29,11 +29,11 @@ use crate::dem::pair_history::PairHistories;
 use crate::dem::particles::Particles;
 use crate::geometry::periodic::{PeriodicAxis, separation};
 use crate::geometry::wall::Wall;
-use cell_grid::{CellGrid, candidate_runs};
+use linked_cells::{LinkedCells, candidate_runs};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-mod cell_grid;
+mod linked_cells;
 #[cfg(test)]
 mod tests;
 
@@ -179,7 +179,7 @@ impl<D: Dim> Default for Scratch<D> {
     }
 }
 
-impl CellGrid {
+impl LinkedCells {
     /// Bucket the particles by cell: `cell_of`, the CSR `cell_start` and
     /// `sorted` (storage indices by cell, in storage order within a cell).
     fn bucket<D: Dim>(&self, p: &Particles<D>, s: &mut Scratch<D>) {
@@ -426,7 +426,7 @@ impl<D: Dim> NeighbourList<D> {
         // The grid of this rebuild; after the reordering, its buckets are
         // runs of consecutive storage indices (`sorted` is the identity).
         let grid = (n > 0).then(|| {
-            let grid = CellGrid::new(p, periodic, self.skin);
+            let grid = LinkedCells::new(p, periodic, self.skin);
             grid.bucket(p, &mut s);
             if s.sorted.iter().enumerate().any(|(k, &i)| k as u32 != i) {
                 permute_particles(p, &s.sorted, &mut s.seen);
@@ -591,7 +591,7 @@ impl<D: Dim> NeighbourList<D> {
         &self,
         p: &Particles<D>,
         periodic: &Option<PeriodicAxis>,
-        grid: &CellGrid,
+        grid: &LinkedCells,
         s: &mut Scratch<D>,
     ) {
         let n = p.len();

@@ -29,7 +29,7 @@ pub struct Particles<D: Dim> {
     /// Sum of contact forces (incl. damping) at the current time.
     pub force: Vec<D::V>,
     pub torque: Vec<D::A>,
-    /// Fluid–particle force (physics.md §2.1); zero in vacuum.
+    /// Fluid–particle force (docs/spec/physics.md §2.1); zero in vacuum.
     pub fluid_force: Vec<D::V>,
     /// Number of owned particles (the rest, if any, are ghosts).
     pub owned: usize,

@@ -1,4 +1,4 @@
-//! Rayleigh critical time step (physics.md §1.5, Eq. 2.40–2.41):
+//! Rayleigh critical time step (docs/spec/physics.md §1.5, Eq. 2.40–2.41):
 //! Δt_c = π d / (2λ) √(ρ_s/G), λ = 0.1631 ν + 0.8766, minimised over the
 //! particles (the smallest particle normally decides).
 

@@ -40,7 +40,7 @@ pub struct World<D: Dim> {
     pub table: PairTable,
     pub periodic: Option<PeriodicAxis>,
     pub neighbours: NeighbourList<D>,
-    /// The gas phase (physics.md §2); None in vacuum. Created when the
+    /// The gas phase (docs/spec/physics.md §2); None in vacuum. Created when the
     /// filling stage starts (settling runs without gas).
     pub gas: Option<GasPhase>,
 }

@@ -658,7 +658,7 @@ mod tests {
     }
 
     /// Without a filling deck the particles deck's cycles are the run:
-    /// end_time = 1000 Δt with Δt = 0.4 × Rayleigh step (physics.md §1.5),
+    /// end_time = 1000 Δt with Δt = 0.4 × Rayleigh step (docs/spec/physics.md §1.5),
     /// no settling stage; `anim on 100` gives snapshots every 100 Δt.
     #[test]
     fn particles_deck_alone_is_the_run() {

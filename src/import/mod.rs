@@ -2,7 +2,7 @@
 //!
 //! Research groups hold years of decks in the reference code's command
 //! language (shared/reference/README.md). This module reads them unchanged
-//! and writes the explicit-level case of interface.md, with a comment at
+//! and writes the explicit-level case of docs/spec/interface.md, with a comment at
 //! every value that says which deck line it came from and how it was
 //! converted:
 //!

@@ -1,4 +1,4 @@
-//! Everything written to a run directory (interface.md §"Run directory"):
+//! Everything written to a run directory (docs/spec/interface.md §"Run directory"):
 //! atomic files, the manifest, the summary, CSV observers and checkpoints;
 //! and the pictures: `frames` (the run loop's observer: PNG snapshots via
 //! `snapshot`, ParaView files via `vtk`, the GIF via `animation`), `plot`

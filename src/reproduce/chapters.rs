@@ -1,6 +1,6 @@
 //! The study's chapters as built-in sweeps, at two fidelities.
 //!
-//! `full` runs the study's own sets (scenarios.md A–F: every size, density,
+//! `full` runs the study's own sets (docs/spec/scenarios.md A–F: every size, density,
 //! speed and mixture, the study's geometry and materials, three replicate
 //! beds of the baseline). `quick` keeps the same physics and the same
 //! measurements but makes all six chapters fit in about an hour on a 2-core
@@ -50,7 +50,7 @@ pub struct ChapterSweep {
 pub struct Chapter {
     /// `ch3` … `ch8`.
     pub id: &'static str,
-    /// The scenarios.md section.
+    /// The docs/spec/scenarios.md section.
     pub family: &'static str,
     pub title: &'static str,
     /// The curves the chapter regenerates.
@@ -58,7 +58,7 @@ pub struct Chapter {
     pub sweeps: &'static [ChapterSweep],
     /// What `quick` changes against `full`.
     pub reductions: &'static [&'static str],
-    /// The physical expectations of scenarios.md this chapter checks.
+    /// The physical expectations of docs/spec/scenarios.md this chapter checks.
     pub expectations: &'static [&'static str],
 }
 

@@ -1,4 +1,4 @@
-//! `diefill reproduce`: the reference study's chapters 3–8 (scenarios.md
+//! `diefill reproduce`: the reference study's chapters 3–8 (docs/spec/scenarios.md
 //! A–F) as built-in sweeps, run on the sweep machinery and summed up in one
 //! report per chapter.
 //!

@@ -31,7 +31,7 @@ use std::path::Path;
 /// target bed height into particle counts).
 pub const SETTLED_FRACTION_2D: f64 = 0.80;
 pub const SETTLED_FRACTION_3D: f64 = 0.58;
-/// Gas cells are this many mean diameters wide unless given (physics.md §2.3).
+/// Gas cells are this many mean diameters wide unless given (docs/spec/physics.md §2.3).
 pub const CELL_DIAMETERS: f64 = 4.0;
 /// Gravity of the built cases (m/s², along −y).
 const GRAVITY: f64 = 9.81;

@@ -1,4 +1,4 @@
-//! Particle generation (scenarios.md "Common procedure", step 1): random
+//! Particle generation (docs/spec/scenarios.md "Common procedure", step 1): random
 //! non-overlapping insertion in a box region, species in turn (the later
 //! fill the voids of the earlier), and an ordered alternating lattice.
 //!

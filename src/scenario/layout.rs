@@ -1,5 +1,5 @@
 //! Die-filling geometry, generalised from the reference deck of
-//! scenarios.md §C (x horizontal, y up, z thickness; metres):
+//! docs/spec/scenarios.md §C (x horizontal, y up, z thickness; metres):
 //!
 //! ```text
 //!   lid ───────────────────────────────────────────────  y_lid = y_top + H + 1 mm
@@ -241,7 +241,7 @@ mod tests {
         (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12
     }
 
-    /// The builder reproduces the reference deck geometry of scenarios.md §C
+    /// The builder reproduces the reference deck geometry of docs/spec/scenarios.md §C
     /// exactly (to 1e-12 m, i.e. floating-point rounding of the sums).
     #[test]
     fn reproduces_reference_deck() {

@@ -1,4 +1,4 @@
-//! Die-filling scenarios (scenarios.md): the scenario-level case file, its
+//! Die-filling scenarios (docs/spec/scenarios.md): the scenario-level case file, its
 //! expansion into the explicit level, particle generation and the built-in
 //! scenario presets.
 //!

@@ -1,4 +1,4 @@
-//! Built-in scenario presets, one or more per family A–F of scenarios.md,
+//! Built-in scenario presets, one or more per family A–F of docs/spec/scenarios.md,
 //! each in a vacuum and an air variant. Sizes follow the reference study;
 //! bed heights are chosen so that the shoe holds about twice what the die
 //! can take.

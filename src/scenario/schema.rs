@@ -1,4 +1,4 @@
-//! Scenario-level case files (interface.md, level 1): a short die-filling
+//! Scenario-level case files (docs/spec/interface.md, level 1): a short die-filling
 //! description that the builder expands into the explicit level. Unknown
 //! keys are rejected; every length is in metres, every time in seconds.
 
@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 /// Model dimension of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ScenarioDimension {
-    /// Sphere centres in one plane (physics.md §1.6).
+    /// Sphere centres in one plane (docs/spec/physics.md §1.6).
     #[serde(rename = "2d")]
     Two,
     /// 3-D particles between periodic boundaries in z.
@@ -120,7 +120,7 @@ pub struct Air {
     /// false: in vacuum (gas phase off).
     #[serde(default)]
     pub enabled: bool,
-    /// Gas cell size; default 4 mean particle diameters (physics.md §2.3).
+    /// Gas cell size; default 4 mean particle diameters (docs/spec/physics.md §2.3).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cell_size: Option<f64>,
     /// DEM steps per gas step; default chosen from stability limits.
@@ -290,7 +290,7 @@ impl Default for Damping {
     }
 }
 
-/// Deposition before filling (scenarios.md step 2).
+/// Deposition before filling (docs/spec/scenarios.md step 2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Settle {

@@ -8,7 +8,7 @@
 //!   finished replicates and the mean and sample standard deviation of every
 //!   numeric key;
 //! - `critical_velocity.csv` (and `critical_velocity` in results.json): when
-//!   `shoe.velocity` is varied, the fit δ = (v_c/v_s)^α (physics.md
+//!   `shoe.velocity` is varied, the fit δ = (v_c/v_s)^α (docs/spec/physics.md
 //!   Eq. 3.26–3.27) per group of runs that differ only in the shoe speed and
 //!   the replicate;
 //! - `timings.csv`: wall time, throughput and bed reuse — the only

@@ -5,7 +5,7 @@
 //! OUT/sweep.toml        the sweep file (with --set values; a base file as base.toml)
 //! OUT/base.toml         the base case, when it is a file
 //! OUT/sweep.json        the expanded plan: runs, parameters, seeds, case hashes
-//! OUT/runs/<name>/      one run directory per run (interface.md)
+//! OUT/runs/<name>/      one run directory per run (docs/spec/interface.md)
 //! OUT/.settled-beds/    settled beds shared by runs with the same bed set-up
 //! OUT/results.csv …     the aggregate (see aggregate.rs)
 //! ```

@@ -44,13 +44,13 @@ pub(crate) fn steel() -> Material {
     }
 }
 
-/// 1/E* = (1 − ν1²)/E1 + (1 − ν2²)/E2 (physics.md Eq. 2.6).
+/// 1/E* = (1 − ν1²)/E1 + (1 − ν2²)/E2 (docs/spec/physics.md Eq. 2.6).
 pub(crate) fn e_star(a: &Material, b: &Material) -> f64 {
     1.0 / ((1.0 - a.poisson_ratio.powi(2)) / a.youngs_modulus
         + (1.0 - b.poisson_ratio.powi(2)) / b.youngs_modulus)
 }
 
-/// 1/G* = (2 − ν1)/G1 + (2 − ν2)/G2, G = E/(2(1 + ν)) (physics.md §1.2).
+/// 1/G* = (2 − ν1)/G1 + (2 − ν2)/G2, G = E/(2(1 + ν)) (docs/spec/physics.md §1.2).
 pub(crate) fn g_star(a: &Material, b: &Material) -> f64 {
     let g = |m: &Material| m.youngs_modulus / (2.0 * (1.0 + m.poisson_ratio));
     1.0 / ((2.0 - a.poisson_ratio) / g(a) + (2.0 - b.poisson_ratio) / g(b))
@@ -90,7 +90,7 @@ pub(crate) fn hertz_time_integral() -> f64 {
 }
 
 /// Hertz theory of an elastic normal impact at approach speed `v`
-/// (Johnson 1985, §11.1; physics.md §1.1).
+/// (Johnson 1985, §11.1; docs/spec/physics.md §1.1).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct HertzImpact {
     /// δ_max = (15 m* v² / (16 E* √R*))^{2/5}.

@@ -1,4 +1,4 @@
-//! The gas phase against analytical and published results (physics.md §2).
+//! The gas phase against analytical and published results (docs/spec/physics.md §2).
 //!
 //! Each check drives [`GasPhase`] itself — its coupling step
 //! ([`GasPhase::couple`]: deposit, gas step, fluid force) on small grids
@@ -454,7 +454,7 @@ fn hydrostatic_rest(quick: bool) -> Vec<Check> {
     runs.into_iter().flatten().collect()
 }
 
-/// Suction with an empty die under a powder layer (scenarios.md §D): a
+/// Suction with an empty die under a powder layer (docs/spec/scenarios.md §D): a
 /// punch at the die opening moves down at 0.1 m/s for 10 ms (2-D, 1 mm die,
 /// 0.1 mm cells), a fixed 0.25 mm layer of 50 µm particles lies across the
 /// opening, the top is open. While the punch moves, gas flows into the die

@@ -1,5 +1,5 @@
 //! Adhesive contact: JKR (Johnson, Kendall & Roberts 1971) with the
-//! contact formation and breakage of Thornton (1991), physics.md §1.3.
+//! contact formation and breakage of Thornton (1991), docs/spec/physics.md §1.3.
 //!
 //! - Quasi-static separation under displacement control: one body is driven
 //!   at a constant small speed (its inverse mass and inertia are set to zero,

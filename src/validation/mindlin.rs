@@ -1,6 +1,6 @@
 //! Tangential contact law under prescribed displacements: Mindlin &
 //! Deresiewicz (1953) in the incremental form of Thornton & Yin (1991),
-//! physics.md §1.2, Eq. 2.10–2.13.
+//! docs/spec/physics.md §1.2, Eq. 2.10–2.13.
 //!
 //! The law is driven through [`evaluate`], the function the stepper calls,
 //! with hand-built [`ContactKinematics`] (two spheres of R = 0.1 mm, the

@@ -1,4 +1,4 @@
-//! Physics verification suite (physics.md §1; the "Verification" list of the
+//! Physics verification suite (docs/spec/physics.md §1; the "Verification" list of the
 //! DEM-core issue).
 //!
 //! Every check drives the real code path — a typed [`Case`](crate::case::Case)

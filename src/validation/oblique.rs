@@ -34,7 +34,7 @@
 //! Both rebound quantities follow from the one tangential impulse J, so the
 //! checks compare the normalised spin Ĵ = −ω_z'R/(5μv_n) = J/(2μmv_n)
 //! (1 in gross sliding) and Ψ2 = Ψ1 − 4χĴ, with absolute tolerances. Below
-//! Ψ1 ≈ 2 the law of physics.md §1.2 (Thornton & Yin 1991) departs from
+//! Ψ1 ≈ 2 the law of docs/spec/physics.md §1.2 (Thornton & Yin 1991) departs from
 //! the reference: in its stick branch (θ = 1) it keeps the tangential
 //! force carried by the annulus that leaves the contact while the contact
 //! shrinks during restitution, which the exact solution releases (the

@@ -29,7 +29,7 @@ use glam::DVec3;
 
 const RADIUS: f64 = 5e-4;
 
-/// The reference damping of the studies (physics.md §1.4).
+/// The reference damping of the studies (docs/spec/physics.md §1.4).
 const REFERENCE_DAMPING: Damping = Damping {
     particle_particle: 0.05,
     particle_wall: 0.10,

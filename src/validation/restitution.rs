@@ -1,5 +1,5 @@
 //! Damped normal impact: coefficient of restitution against an independent
-//! reference (physics.md §1.4, Eq. 2.26).
+//! reference (docs/spec/physics.md §1.4, Eq. 2.26).
 //!
 //! With the dashpot F_d = 2β √(m* K_n) δ', K_n = 2E*√(R*δ), the relative
 //! normal motion obeys
@@ -119,7 +119,7 @@ mod tests {
 
     /// Damped sphere–plane and sphere–sphere impacts (v0 = 1 m/s): the
     /// coefficient of restitution equals, within 1 %, the RK4 solution of
-    /// m*δ'' = −(4/3 E*√R* δ^{3/2} + 2β√(m*K_n) δ') (physics.md Eq. 2.26),
+    /// m*δ'' = −(4/3 E*√R* δ^{3/2} + 2β√(m*K_n) δ') (docs/spec/physics.md Eq. 2.26),
     /// and decreases strictly with β.
     #[test]
     fn restitution_matches_damped_hertz_oscillator() {

@@ -179,7 +179,7 @@ fn raw_box(b: &Aabb) -> RawBox {
 }
 
 /// Hand-written emitter rather than `toml::to_string`: the layout follows
-/// the schema in `interface.md` (scalars, then one table per entry), and
+/// the schema in `docs/spec/interface.md` (scalars, then one table per entry), and
 /// floats use exponent form where that is shorter (`1e30` instead of 31
 /// digits), which the toml crate does not do. `RawCase` is written field by
 /// field; the round-trip tests catch a field left out.

@@ -1,4 +1,4 @@
-//! Dashpots in parallel with the contact (physics.md §1.4, Eq. 2.26–2.27):
+//! Dashpots in parallel with the contact (docs/spec/physics.md §1.4, Eq. 2.26–2.27):
 //! F_d = 2 β √(m* K) Δδ/Δt, normal with K_n, tangential with K_t. The
 //! damping force is applied to the bodies but never stored in the contact
 //! history; the tangential dashpot is off while the contact slides.

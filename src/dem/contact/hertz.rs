@@ -1,4 +1,4 @@
-//! Hertz normal contact of elastic spheres (Hertz 1882; physics.md §1.1,
+//! Hertz normal contact of elastic spheres (Hertz 1882; docs/spec/physics.md §1.1,
 //! Eq. 2.5–2.9): F_n = 4/3 E* √R* δ^{3/2}, a = √(R* δ), K_n = 2 E* a.
 
 /// Elastic normal state of a contact for overlap `delta` > 0.

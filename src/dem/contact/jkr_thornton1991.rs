@@ -1,6 +1,6 @@
 //! Adhesive elastic contact: JKR (Johnson, Kendall & Roberts 1971) normal
 //! force with the tangential peeling and sliding criteria of Thornton (1991,
-//! J. Phys. D 24) — physics.md §1.3, Eq. 2.14–2.25.
+//! J. Phys. D 24) — docs/spec/physics.md §1.3, Eq. 2.14–2.25.
 //!
 //! Normal: the overlap δ_n fixes the contact radius on the stable JKR
 //! branch, δ_n = a²/R* − 2√(π γ a/E*) (Eq. 2.18), solved by Newton's method

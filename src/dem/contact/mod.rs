@@ -1,4 +1,4 @@
-//! Contact laws (physics.md §1.1–1.4) as composable pieces.
+//! Contact laws (docs/spec/physics.md §1.1–1.4) as composable pieces.
 //!
 //! A contact's force is the composition of a normal elastic law (Hertz, or
 //! JKR when the pair has surface energy), the Thornton–Yin tangential law

@@ -1,5 +1,5 @@
 //! Tangential contact: Mindlin & Deresiewicz (1953) micro-slip in the
-//! incremental form of Thornton & Yin (1991, Powder Technol. 65), physics.md
+//! incremental form of Thornton & Yin (1991, Powder Technol. 65), docs/spec/physics.md
 //! §1.2, Eq. 2.10–2.13.
 //!
 //! Each step the normal force F_n and contact radius a are updated first;

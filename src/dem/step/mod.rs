@@ -14,7 +14,7 @@
 //! 5. gas coupling every n steps ([`crate::cfd`]): void fraction, gas
 //!    step, fluid–particle forces,
 //! 6. (observers look at the world here: positions and forces at time t)
-//! 7. leapfrog integration (physics.md §1, Eq. 2.3–2.4; `integrate.rs`),
+//! 7. leapfrog integration (docs/spec/physics.md §1, Eq. 2.3–2.4; `integrate.rs`),
 //!    in vacuum fused into the gather.
 //!
 //! Each stage is timed ([`StageTimings`]). Because every contact is
@@ -397,7 +397,7 @@ impl<D: Dim> Stepper<D> {
         moved(w, bad)
     }
 
-    /// Stage 5: gas coupling (physics.md §2) every `interval` steps —
+    /// Stage 5: gas coupling (docs/spec/physics.md §2) every `interval` steps —
     /// deposit the particles, advance the gas, renew `fluid_force`.
     /// Returns the gas step's report when one was taken.
     pub fn couple_gas(&mut self, w: &mut World<D>) -> Option<StepReport> {

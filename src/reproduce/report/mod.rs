@@ -1,6 +1,6 @@
 //! The chapter reports of `diefill reproduce`: each chapter's curves drawn
 //! across all its sweeps, its tables, the measured values set against the
-//! physical expectations of scenarios.md, the fidelity and every reduction;
+//! physical expectations of docs/spec/scenarios.md, the fidelity and every reduction;
 //! and the index page. Each chapter also writes `summary.json` with the same
 //! findings for scripts.
 //!
@@ -30,7 +30,7 @@ use serde_json::{Map, Value};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// A measured value set against what scenarios.md expects.
+/// A measured value set against what docs/spec/scenarios.md expects.
 #[derive(Debug, Clone)]
 pub struct Finding {
     pub what: String,

@@ -17,7 +17,7 @@ use crate::case::{GasBoundary, ParticleSpec, Periodic, WallShape};
 use glam::DVec3;
 
 /// Two glass spheres flying at each other between a floor plane and a
-/// lid rectangle: the "two spheres colliding" case of interface.md.
+/// lid rectangle: the "two spheres colliding" case of docs/spec/interface.md.
 const TWO_SPHERES: &str = r#"
 dimension = "3d"
 gravity = [0.0, 0.0, 0.0]

@@ -7,19 +7,19 @@ use crate::geometry::periodic::PeriodicAxis;
 
 /// The linked-cell grid over the particles' bounding box (the periodic axis
 /// spans its period).
-pub(super) struct CellGrid {
+pub(super) struct LinkedCells {
     dim: usize,
     lo: [f64; 3],
     cs: [f64; 3],
     nc: [usize; 3],
 }
 
-impl CellGrid {
+impl LinkedCells {
     pub(super) fn new<D: Dim>(
         p: &Particles<D>,
         periodic: &Option<PeriodicAxis>,
         skin: f64,
-    ) -> CellGrid {
+    ) -> LinkedCells {
         let n = p.len();
         let dim = D::V::DIM;
         let rmax = p.radius.iter().cloned().fold(0.0, f64::max);
@@ -61,7 +61,7 @@ impl CellGrid {
             }
             h *= 1.5;
         }
-        CellGrid { dim, lo, cs, nc }
+        LinkedCells { dim, lo, cs, nc }
     }
 
     pub(super) fn total(&self) -> usize {
@@ -95,7 +95,7 @@ impl CellGrid {
 /// periodic x each cell is its own.
 #[inline(always)]
 pub(super) fn candidate_runs<V: Vector>(
-    grid: &CellGrid,
+    grid: &LinkedCells,
     periodic: &Option<PeriodicAxis>,
     cell_start: &[u32],
     i: usize,
