@@ -28,36 +28,7 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run a case (a TOML file, a preset name or a particles deck of the original program); without CASE, the built-in default case.
-    Run {
-        case: Option<String>,
-        /// With a particles deck: the gas table (default: `flowdata` beside the filling deck, or beside the particles deck).
-        #[arg(long, value_name = "FLOWDATA")]
-        gas: Option<PathBuf>,
-        /// With a particles deck: the filling deck that restarts from its saved state.
-        #[arg(long, value_name = "FILLING_DECK")]
-        filling: Option<PathBuf>,
-        /// Run directory (default: runs/<case name>-<UTC time>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Replace an existing run directory.
-        #[arg(long)]
-        force: bool,
-        /// Directory of shared settled beds (default: .settled-beds beside the run directory).
-        #[arg(long)]
-        beds: Option<PathBuf>,
-        /// Always settle the bed afresh and do not share it.
-        #[arg(long)]
-        no_bed_cache: bool,
-        /// Set a field of the case: PATH=VALUE, e.g. --set shoe.velocity=0.2 (repeatable).
-        #[arg(long = "set", value_name = "PATH=VALUE")]
-        sets: Vec<String>,
-        /// Stop with a checkpoint after this many steps (for testing resume).
-        #[arg(long, hide = true)]
-        stop_after_steps: Option<u64>,
-    },
+    Run(RunArgs),
     /// Validate a case and print derived quantities; writes nothing.
     Check { case: String },
     /// Convert the original program's decks into a case file (TOML on stdout).
@@ -183,6 +154,39 @@ enum Command {
         #[arg(long, value_name = "K")]
         rebuild_every: Option<u64>,
     },
+}
+
+/// The arguments of `diefill run`.
+#[derive(clap::Args, Debug)]
+struct RunArgs {
+    case: Option<String>,
+    /// With a particles deck: the gas table (default: `flowdata` beside the filling deck, or beside the particles deck).
+    #[arg(long, value_name = "FLOWDATA")]
+    gas: Option<PathBuf>,
+    /// With a particles deck: the filling deck that restarts from its saved state.
+    #[arg(long, value_name = "FILLING_DECK")]
+    filling: Option<PathBuf>,
+    /// Run directory (default: runs/<case name>-<UTC time>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Replace an existing run directory.
+    #[arg(long)]
+    force: bool,
+    /// Directory of shared settled beds (default: .settled-beds beside the run directory).
+    #[arg(long)]
+    beds: Option<PathBuf>,
+    /// Always settle the bed afresh and do not share it.
+    #[arg(long)]
+    no_bed_cache: bool,
+    /// Set a field of the case: PATH=VALUE, e.g. --set shoe.velocity=0.2 (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    sets: Vec<String>,
+    /// Stop with a checkpoint after this many steps (for testing resume).
+    #[arg(long, hide = true)]
+    stop_after_steps: Option<u64>,
 }
 
 /// Entry point; returns the process exit code.
@@ -356,57 +360,7 @@ pub(crate) fn install_interrupt_handler() {
 
 fn dispatch(cmd: Command) -> Result<i32, CliError> {
     match cmd {
-        Command::Run {
-            case,
-            gas,
-            filling,
-            out,
-            threads,
-            force,
-            beds,
-            no_bed_cache,
-            stop_after_steps,
-            sets,
-        } => {
-            let sets = parse_sets(&sets)?;
-            let Some(spec) = case else {
-                if gas.is_some() || filling.is_some() {
-                    return Err(CliError::Usage(
-                        "--gas and --filling go with a particles deck of the original program"
-                            .into(),
-                    ));
-                }
-                if beds.is_some() || no_bed_cache {
-                    return Err(CliError::Usage(
-                        "--beds and --no-bed-cache apply to a case: the default case shares its settled bed in its own directory".into(),
-                    ));
-                }
-                return sweep::default_case(&sets, out, threads, force, stop_after_steps);
-            };
-            let mut l = load_with(&spec, gas, filling)?;
-            if !sets.is_empty() {
-                let loaded = scenario::parse_any(&l.text, &l.file)?;
-                let text = crate::sweep::path::override_case(&loaded, &sets)
-                    .map_err(|e| CliError::Usage(format!("--set {e}")))?;
-                let loaded = scenario::parse_any(&text, &l.file)?;
-                l.case = loaded.case;
-                l.scenario_text = loaded.scenario.as_ref().map(scenario::scenario_to_toml);
-            }
-            set_threads(threads)?;
-            let out = out.unwrap_or_else(|| stamped_dir("runs", &l.name));
-            install_interrupt_handler();
-            let opts = RunOptions {
-                out: out.clone(),
-                force,
-                progress: true,
-                stop_after_steps,
-                bed_cache: beds,
-                bed_cache_off: no_bed_cache,
-                scenario_text: l.scenario_text,
-            };
-            eprintln!("running {} into {}", l.file.display(), out.display());
-            report(simulation::run(&l.case, &opts)?, &out)
-        }
+        Command::Run(args) => run_case(args),
         Command::Resume {
             dir,
             threads,
@@ -541,6 +495,60 @@ fn dispatch(cmd: Command) -> Result<i32, CliError> {
             bench(dim, particles, flow, v0, &run)
         }
     }
+}
+
+/// `diefill run`: a case file, preset or deck (with `--set` overrides)
+/// into its run directory, or the default case.
+fn run_case(args: RunArgs) -> Result<i32, CliError> {
+    let RunArgs {
+        case,
+        gas,
+        filling,
+        out,
+        threads,
+        force,
+        beds,
+        no_bed_cache,
+        sets,
+        stop_after_steps,
+    } = args;
+    let sets = parse_sets(&sets)?;
+    let Some(spec) = case else {
+        if gas.is_some() || filling.is_some() {
+            return Err(CliError::Usage(
+                "--gas and --filling go with a particles deck of the original program".into(),
+            ));
+        }
+        if beds.is_some() || no_bed_cache {
+            return Err(CliError::Usage(
+                "--beds and --no-bed-cache apply to a case: the default case shares its settled bed in its own directory".into(),
+            ));
+        }
+        return sweep::default_case(&sets, out, threads, force, stop_after_steps);
+    };
+    let mut l = load_with(&spec, gas, filling)?;
+    if !sets.is_empty() {
+        let loaded = scenario::parse_any(&l.text, &l.file)?;
+        let text = crate::sweep::path::override_case(&loaded, &sets)
+            .map_err(|e| CliError::Usage(format!("--set {e}")))?;
+        let loaded = scenario::parse_any(&text, &l.file)?;
+        l.case = loaded.case;
+        l.scenario_text = loaded.scenario.as_ref().map(scenario::scenario_to_toml);
+    }
+    set_threads(threads)?;
+    let out = out.unwrap_or_else(|| stamped_dir("runs", &l.name));
+    install_interrupt_handler();
+    let opts = RunOptions {
+        out: out.clone(),
+        force,
+        progress: true,
+        stop_after_steps,
+        bed_cache: beds,
+        bed_cache_off: no_bed_cache,
+        scenario_text: l.scenario_text,
+    };
+    eprintln!("running {} into {}", l.file.display(), out.display());
+    report(simulation::run(&l.case, &opts)?, &out)
 }
 
 fn bench(

@@ -169,22 +169,61 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
         files.push(p);
         Ok(())
     };
-
-    // results.csv
     let flats: Vec<Vec<(String, Value)>> = results
         .iter()
         .map(|r| r.summary.as_ref().map(flat).unwrap_or_default())
         .collect();
     let keys = all_keys(flats.iter());
+    put(
+        "results.csv",
+        &results_csv(sweep, &results, &flats, &keys),
+        &mut files,
+    )?;
+    let (gcsv, groups_json) = groups(sweep, &results, &flats, &keys);
+    put("groups.csv", &gcsv, &mut files)?;
+    // Critical velocity per group of runs that differ only in v_s.
+    let fits = fit_groups(sweep, &results);
+    if sweep.parameters.iter().any(|p| p == SHOE_SPEED) {
+        put(
+            "critical_velocity.csv",
+            &critical_velocity_csv(&fits),
+            &mut files,
+        )?;
+    }
+    put(
+        "results.json",
+        &results_json(sweep, &results, &fits, groups_json),
+        &mut files,
+    )?;
+    put("timings.csv", &timings_csv(&results), &mut files)?;
+    files.extend(plots(sweep, out, &results, &fits)?);
+    let agg = Aggregate {
+        results,
+        fits,
+        files,
+    };
+    let page = super::report::html_page(sweep, out, &agg);
+    let p = out.join("report.html");
+    io(&p, write_atomic(&p, page.as_bytes()))?;
+    Ok(agg)
+}
+
+/// results.csv: one row per run, its parameters and every summary key.
+fn results_csv(
+    sweep: &Sweep,
+    results: &[RunResult],
+    flats: &[Vec<(String, Value)>],
+    keys: &[String],
+) -> String {
     let mut csv = String::from("run,point,replicate,seed,status");
     for p in &sweep.parameters {
         let _ = write!(csv, ",{}", csv_text(p));
     }
-    for k in &keys {
+    for k in keys {
         let _ = write!(csv, ",{}", csv_text(k));
     }
     csv.push('\n');
-    for (r, f) in results.iter().zip(&flats) {
+    for (r, f) in results.iter().zip(flats) {
         let _ = write!(
             csv,
             "{},{},{},{},{}",
@@ -203,15 +242,23 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
                     .unwrap_or_default()
             );
         }
-        for k in &keys {
+        for k in keys {
             let v = f.iter().find(|(q, _)| q == k).map(|(_, v)| v);
             let _ = write!(csv, ",{}", v.map(csv_field).unwrap_or_default());
         }
         csv.push('\n');
     }
-    put("results.csv", &csv, &mut files)?;
+    csv
+}
 
-    // Per point: mean and standard deviation over the finished replicates.
+/// groups.csv and its JSON: per point, the mean and standard deviation
+/// over the finished replicates.
+fn groups(
+    sweep: &Sweep,
+    results: &[RunResult],
+    flats: &[Vec<(String, Value)>],
+    keys: &[String],
+) -> (String, Vec<Value>) {
     let mut points: Vec<(String, Vec<usize>)> = vec![];
     for (i, r) in results.iter().enumerate() {
         match points.iter_mut().find(|(p, _)| *p == r.run.point) {
@@ -290,40 +337,47 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
             "std": std,
         }));
     }
-    put("groups.csv", &gcsv, &mut files)?;
+    (gcsv, groups_json)
+}
 
-    // Critical velocity per group of runs that differ only in v_s.
-    let fits = fit_groups(sweep, &results);
-    if sweep.parameters.iter().any(|p| p == SHOE_SPEED) {
-        let mut c = String::from(
-            "group,v_c_m_s,v_c_stderr_m_s,alpha,alpha_stderr,r_squared,points,runs,error\n",
-        );
-        for f in &fits {
-            match &f.fit {
-                Ok(x) => {
-                    let o = |v: Option<f64>| v.map(|x| format!("{x:e}")).unwrap_or_default();
-                    let _ = writeln!(
-                        c,
-                        "{},{:e},{},{:e},{},{:e},{},{},",
-                        csv_text(&f.label),
-                        x.v_c,
-                        o(x.v_c_stderr),
-                        x.alpha,
-                        o(x.alpha_stderr),
-                        x.r_squared,
-                        x.points,
-                        x.runs
-                    );
-                }
-                Err(e) => {
-                    let _ = writeln!(c, "{},,,,,,,,{}", csv_text(&f.label), csv_text(e));
-                }
+/// critical_velocity.csv: each group's fit, or why there is none.
+fn critical_velocity_csv(fits: &[GroupFit]) -> String {
+    let mut c = String::from(
+        "group,v_c_m_s,v_c_stderr_m_s,alpha,alpha_stderr,r_squared,points,runs,error\n",
+    );
+    for f in fits {
+        match &f.fit {
+            Ok(x) => {
+                let o = |v: Option<f64>| v.map(|x| format!("{x:e}")).unwrap_or_default();
+                let _ = writeln!(
+                    c,
+                    "{},{:e},{},{:e},{},{:e},{},{},",
+                    csv_text(&f.label),
+                    x.v_c,
+                    o(x.v_c_stderr),
+                    x.alpha,
+                    o(x.alpha_stderr),
+                    x.r_squared,
+                    x.points,
+                    x.runs
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(c, "{},,,,,,,,{}", csv_text(&f.label), csv_text(e));
             }
         }
-        put("critical_velocity.csv", &c, &mut files)?;
     }
+    c
+}
 
-    // results.json
+/// results.json: the sweep, every run with its summary, the groups and
+/// the fits.
+fn results_json(
+    sweep: &Sweep,
+    results: &[RunResult],
+    fits: &[GroupFit],
+    groups_json: Vec<Value>,
+) -> String {
     let runs_json: Vec<Value> = results
         .iter()
         .map(|r| {
@@ -366,15 +420,13 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
         "groups": groups_json,
         "critical_velocity": fits_json,
     });
-    put(
-        "results.json",
-        &(serde_json::to_string_pretty(&doc).expect("JSON serialises") + "\n"),
-        &mut files,
-    )?;
+    serde_json::to_string_pretty(&doc).expect("JSON serialises") + "\n"
+}
 
-    // timings.csv
+/// timings.csv: the machine-dependent keys, apart from the results.
+fn timings_csv(results: &[RunResult]) -> String {
     let mut t = String::from("run,wall_time_s,particle_steps_per_s,settle_reused\n");
-    for r in &results {
+    for r in results {
         let (wall, rate, reused) = match &r.summary {
             Some(s) => (
                 csv_field(&json!(s.wall_time_s)),
@@ -385,9 +437,18 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
         };
         let _ = writeln!(t, "{},{wall},{rate},{reused}", csv_text(&r.run.name));
     }
-    put("timings.csv", &t, &mut files)?;
+    t
+}
 
-    // Plots.
+/// The sweep's plots: the standard ones, those the sweep file asks for,
+/// and the die-mass comparison of a small sweep.
+fn plots(
+    sweep: &Sweep,
+    out: &Path,
+    results: &[RunResult],
+    fits: &[GroupFit],
+) -> Result<Vec<PathBuf>, SweepError> {
+    let mut files = vec![];
     let plots = out.join("plots");
     io(&plots, std::fs::create_dir_all(&plots))?;
     let sweep_runs: Vec<SweepRun> = results
@@ -409,7 +470,7 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
         .collect();
     files.extend(write_sweep_plots(&plots, &sweep_runs, &ok_fits)?);
     for spec in &sweep.plots {
-        if let Some(c) = requested_chart(sweep, &results, spec) {
+        if let Some(c) = requested_chart(sweep, results, spec) {
             files.push(c.save(&plots, &spec.file_name())?);
         }
     }
@@ -422,15 +483,7 @@ pub fn write<'a>(sweep: &'a Sweep, out: &Path) -> Result<Aggregate<'a>, SweepErr
         files.extend(write_comparison_plots(&plots, &finished)?);
     }
 
-    let agg = Aggregate {
-        results,
-        fits,
-        files,
-    };
-    let page = super::report::html_page(sweep, out, &agg);
-    let p = out.join("report.html");
-    io(&p, write_atomic(&p, page.as_bytes()))?;
-    Ok(agg)
+    Ok(files)
 }
 
 /// The x or y value of a run for a plot: a varied parameter's value
