@@ -249,7 +249,7 @@ impl Dispatch<'_> {
                 .receive_vec_with_tag::<u64>(TAG);
             if msg[0] != NONE {
                 let ended = match msg[1] {
-                    0 => Ended::Finished(serde_json::Value::Null),
+                    0 => Ended::Finished(Box::default()),
                     1 => Ended::Interrupted,
                     _ => Ended::Failed("see sweep.log and the run's log.txt".into()),
                 };
