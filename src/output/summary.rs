@@ -2,7 +2,7 @@
 //! (README §"summary.json" lists the keys and when each is present).
 //!
 //! The run loop fills a [`Summary`] (the run's counters in
-//! `simulation.rs`, the analysis of the fill in
+//! `simulation/finish.rs`, the analysis of the fill in
 //! `analysis::report::summarise`) and writes it with [`Summary::to_json`];
 //! the CLI, sweeps, reproduce, plots and the run report read it back with
 //! `serde_json::from_str::<Summary>`. Where a summary is looked up by a
@@ -11,9 +11,9 @@
 //! [`Summary::to_value`].
 //!
 //! The file's form is fixed by this struct:
-//! - keys in sorted order: the fields are declared in sorted order (the
-//!   file used to be a `serde_json::Map`, a BTreeMap; a test checks that
-//!   the struct still writes the same bytes as one);
+//! - keys in sorted order: the fields are declared in sorted order, so
+//!   that the file reads as a sorted map of its keys would (a test checks
+//!   that the struct writes the same bytes as such a map);
 //! - a key that does not apply to the run is left out (`Option` fields);
 //! - counts are integers (`900`), measures floating point (`0.0`);
 //! - a number that is undefined for the run (NaN, ±∞; e.g. D_c of an
