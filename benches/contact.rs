@@ -118,7 +118,7 @@ fn contact_law(c: &mut Criterion) {
 
 fn neighbour_rebuild(c: &mut Criterion) {
     let cfg = BenchConfig::for_particles(Dimension::Three, 10_648, false);
-    let mut w = cfg.world::<Dim3>().expect("the benchmark builds");
+    let mut w = cfg.world::<Dim3>();
     w.neighbours
         .rebuild(&mut w.particles, &w.walls, w.time, &w.periodic);
     c.bench_function("neighbour_rebuild_sc_settle_10648", |b| {

@@ -39,7 +39,6 @@ use crate::dem::world::{StepError, World};
 use crate::geometry::periodic::separation;
 use glam::DVec3;
 use serde_json::{Value, json};
-use std::convert::Infallible;
 use std::time::Instant;
 
 /// Particle diameter d (m).
@@ -235,15 +234,11 @@ impl BenchConfig {
     }
 
     /// The benchmark world, with the exact time step and skin of sc_settle.
-    ///
-    /// It cannot fail (the case is valid by construction); the `Result`
-    /// stays until the callers that unwrap it are moved with the stepper's
-    /// tests.
-    pub fn world<D: Dim>(&self) -> Result<World<D>, Infallible> {
+    pub fn world<D: Dim>(&self) -> World<D> {
         let mut w = World::<D>::from_case(&self.case());
         w.dt = TIME_STEP;
         w.neighbours.skin = SKIN;
-        Ok(w)
+        w
     }
 }
 
@@ -385,7 +380,7 @@ fn run_dim<D: Dim>(bench: &BenchConfig, cfg: &RunConfig) -> Result<Value, BenchE
         .build()
         .map_err(|e| BenchError::Pool(threads, e))?;
     let setup = Instant::now();
-    let Ok(mut world) = bench.world::<D>();
+    let mut world = bench.world::<D>();
     let ke0 = world.kinetic_energy();
     // The first build belongs to the set-up, as in LIGGGHTS (whose "Loop
     // time" excludes `setup()`, where its neighbour lists are first built).
@@ -484,7 +479,7 @@ mod tests {
     #[test]
     fn step_zero_matches_sc_settle_check_values() {
         let cfg = BenchConfig::for_particles(Dimension::Three, 10_000, false);
-        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut w = cfg.world::<Dim3>();
         assert_eq!(w.particles.len(), 10_648);
         assert_eq!(w.dt, 2.272647e-7);
         assert_eq!(w.neighbours.skin, 1.0e-4);
@@ -507,11 +502,11 @@ mod tests {
             flow: false,
             v0: V0_SETTLE,
         };
-        let s = contact_stats(&mut cfg.world::<Dim2>().unwrap());
+        let s = contact_stats(&mut cfg.world::<Dim2>());
         assert_eq!((s.pairs, s.wall_contacts), (2 * 12 * 11, 3 * 12));
         // The flowing variant's far walls touch nothing.
         let flow = BenchConfig { flow: true, ..cfg };
-        let s = contact_stats(&mut flow.world::<Dim2>().unwrap());
+        let s = contact_stats(&mut flow.world::<Dim2>());
         assert_eq!((s.pairs, s.wall_contacts), (2 * 12 * 11, 2 * 12));
     }
 
@@ -520,7 +515,7 @@ mod tests {
             .num_threads(run.threads.unwrap())
             .build()
             .unwrap();
-        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut w = cfg.world::<Dim3>();
         let mut stepper = Stepper::new();
         advance(&pool, &mut w, &mut stepper, &run).unwrap();
         w.state_digest()
@@ -550,6 +545,6 @@ mod tests {
         assert_eq!(one, digest_after(&cfg, run(2, None)));
         assert_eq!(one, digest_after(&cfg, run(2, Some(7))));
         // ... and the run did move the particles.
-        assert_ne!(one, cfg.world::<Dim3>().unwrap().state_digest());
+        assert_ne!(one, cfg.world::<Dim3>().state_digest());
     }
 }

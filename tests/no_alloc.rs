@@ -117,18 +117,18 @@ fn step_loop_does_not_allocate() {
         assert!(rebuilds > 0, "falling box: no rebuild in the window");
 
         let flow = BenchConfig::for_particles(Dimension::Three, 3375, true);
-        let mut w = flow.world::<Dim3>().unwrap();
+        let mut w = flow.world::<Dim3>();
         let (n, rebuilds) = allocations_in_steps(&mut w, threads, 200, 300, None);
         assert_eq!(n, 0, "sc_flow 3-D, {threads} thread(s): {n} allocations");
         assert!(rebuilds > 0, "sc_flow: no rebuild in the window");
 
         let settle = BenchConfig::for_particles(Dimension::Three, 3375, false);
-        let mut w = settle.world::<Dim3>().unwrap();
+        let mut w = settle.world::<Dim3>();
         let (n, _) = allocations_in_steps(&mut w, threads, 20, 200, Some(7));
         assert_eq!(n, 0, "sc_settle 3-D, {threads} thread(s): {n} allocations");
 
         let settle2 = BenchConfig::for_particles(Dimension::Two, 4096, false);
-        let mut w = settle2.world::<Dim2>().unwrap();
+        let mut w = settle2.world::<Dim2>();
         let (n, _) = allocations_in_steps(&mut w, threads, 20, 300, Some(7));
         assert_eq!(n, 0, "sc_settle 2-D, {threads} thread(s): {n} allocations");
     }

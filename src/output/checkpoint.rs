@@ -160,7 +160,7 @@ mod tests {
         use crate::dem::pair_history::PairHistories;
         use crate::dem::step::Stepper;
         let cfg = BenchConfig::for_particles(Dimension::Three, 1000, false);
-        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut w = cfg.world::<Dim3>();
         Stepper::new().step(&mut w).unwrap();
         let pairs = w.neighbours.pairs.len();
         assert!(pairs > 0);

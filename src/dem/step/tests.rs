@@ -28,7 +28,7 @@ fn sparse_and_dense_pair_modes_agree_bitwise() {
 
 fn check_modes_agree(cfg: &BenchConfig, spread: f64) {
     let digest = |mode: Option<bool>| {
-        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut w = cfg.world::<Dim3>();
         for (k, r) in w.particles.radius.iter_mut().enumerate() {
             *r *= 1.0 + spread * (k % 3) as f64;
         }
@@ -58,7 +58,7 @@ fn check_modes_agree(cfg: &BenchConfig, spread: f64) {
 fn bands_and_slot_ring_change_no_bit() {
     let cfg = BenchConfig::for_particles(Dimension::Three, 3000, true);
     let run = |band_pairs: usize, threads: usize, fused: bool| {
-        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut w = cfg.world::<Dim3>();
         let mut stepper = Stepper::new();
         stepper.set_band_pairs(band_pairs);
         let (mut banded, mut modes) = (0, [false; 2]);
@@ -120,7 +120,7 @@ fn advance(stepper: &mut Stepper<Dim3>, w: &mut World<Dim3>, fused: bool) -> Res
 fn the_last_move_decides_as_the_scan() {
     let cfg = BenchConfig::for_particles(Dimension::Three, 3000, true);
     for fused in [true, false] {
-        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut w = cfg.world::<Dim3>();
         let mut stepper = Stepper::new();
         let (mut held, mut far) = (0, 0);
         for _ in 0..700 {
@@ -157,7 +157,7 @@ fn the_last_move_decides_as_the_scan() {
 fn a_non_finite_particle_is_named() {
     let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
     let named = |fused: bool| {
-        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut w = cfg.world::<Dim3>();
         let mut stepper = Stepper::new();
         stepper.step(&mut w).unwrap();
         // Two particles far apart in storage (their neighbours' forces
@@ -191,7 +191,7 @@ fn a_non_finite_particle_is_named() {
 fn packing_of_the_histories_changes_no_bit() {
     let cfg = BenchConfig::for_particles(Dimension::Three, 3000, true);
     let run = |repack: bool| {
-        let mut w = cfg.world::<Dim3>().unwrap();
+        let mut w = cfg.world::<Dim3>();
         let mut stepper = Stepper::new();
         stepper.set_band_pairs(TASK_PAIRS);
         let (mut dropped, mut modes) = (0, [false; 2]);
@@ -237,7 +237,7 @@ fn pair_stage_histories_match_evaluate_with_an_adhesive_material() {
             q.material = 1;
         }
     }
-    let bench = cfg.world::<Dim3>().unwrap();
+    let bench = cfg.world::<Dim3>();
     let mut w = World::<Dim3>::from_case(&case);
     (w.dt, w.neighbours.skin) = (bench.dt, bench.neighbours.skin);
     let mut stepper = Stepper::new();
@@ -316,7 +316,7 @@ fn pair_stage_histories_match_evaluate_with_an_adhesive_material() {
 #[test]
 fn batched_pairs_match_evaluate_bitwise() {
     let cfg = BenchConfig::for_particles(Dimension::Three, 1000, true);
-    let mut w = cfg.world::<Dim3>().unwrap();
+    let mut w = cfg.world::<Dim3>();
     let mut stepper = Stepper::new();
     let body = same_body(&w.particles);
     assert!(body.is_some(), "the bench powder is of one size");
